@@ -1,0 +1,10 @@
+file(GLOB DSRL_COMMAND_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+add_executable(dsrl ${DSRL_COMMAND_SOURCES})
+target_link_libraries(dsrl PRIVATE dsrl_options CLI11::CLI11 nlohmann_json::nlohmann_json fmt::fmt)
+foreach(module IN LISTS DSRL_MODULES)
+  if(TARGET dsrl_${module})
+    target_link_libraries(dsrl PRIVATE dsrl_${module})
+  endif()
+endforeach()
+# The issue contract: the build puts the program at build/dsrl.
+set_target_properties(dsrl PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})

@@ -1,0 +1,20 @@
+#!/usr/bin/env bash
+# Installs dsrl's Debian packages (when run as root or with sudo) and builds build/dsrl.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+packages=(build-essential cmake g++ libeigen3-dev libtomlplusplus-dev libcli11-dev libfmt-dev
+          nlohmann-json3-dev libmuparser-dev libgtest-dev libgmock-dev libbenchmark-dev
+          gnuplot-nox clang libclang-rt-14-dev)
+missing=()
+for p in "${packages[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+if [ ${#missing[@]} -gt 0 ]; then
+  sudo_cmd=""
+  [ "$(id -u)" -eq 0 ] || sudo_cmd="sudo"
+  $sudo_cmd apt-get update -qq
+  DEBIAN_FRONTEND=noninteractive $sudo_cmd apt-get install -y -qq --no-install-recommends "${missing[@]}"
+fi
+jobs=${DSRL_JOBS:-$(nproc)}
+cmake -S . -B build -DCMAKE_BUILD_TYPE=Release
+cmake --build build -j"$jobs"

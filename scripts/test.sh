@@ -1,0 +1,7 @@
+#!/usr/bin/env bash
+# Runs every GoogleTest suite through CTest (and the parser fuzzer briefly where clang is there).
+set -euo pipefail
+cd "$(dirname "$0")/.."
+jobs=${DSRL_JOBS:-$(nproc)}
+if [ -x scripts/fuzz.sh ]; then bash scripts/fuzz.sh; fi
+ctest --test-dir build --output-on-failure -j"$jobs"

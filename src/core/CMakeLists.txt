@@ -1,0 +1,3 @@
+dsrl_module(core
+  SOURCES error.cpp random.cpp sets.cpp
+  DEPS Eigen3::Eigen fmt::fmt)

@@ -1,0 +1,5 @@
+file(GLOB CLI_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
+if(CLI_TEST_SOURCES)
+  dsrl_test(cli_tests SOURCES ${CLI_TEST_SOURCES} cli_harness.cpp DEPS nlohmann_json::nlohmann_json fmt::fmt)
+  add_dependencies(cli_tests dsrl)
+endif()

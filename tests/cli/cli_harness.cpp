@@ -1,0 +1,48 @@
+#include "cli_harness.h"
+
+#include <fmt/format.h>
+#include <sys/wait.h>
+
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <sstream>
+#include <stdexcept>
+
+namespace dsrl::testing {
+
+namespace {
+std::string slurp(const std::string& path) {
+  std::ifstream in(path);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+}  // namespace
+
+std::string make_temp_dir() {
+  char pattern[] = "/tmp/dsrl-test-XXXXXX";
+  const char* dir = mkdtemp(pattern);
+  if (dir == nullptr) throw std::runtime_error("mkdtemp failed");
+  return dir;
+}
+
+CommandResult run_dsrl(const std::string& arguments, const std::string& directory) {
+  const char* binary = std::getenv("DSRL_BINARY");
+  if (binary == nullptr) throw std::runtime_error("DSRL_BINARY is not set (run the tests through ctest)");
+  const std::string dir = make_temp_dir();
+  const std::string out_path = dir + "/out", err_path = dir + "/err";
+  std::string command = directory.empty() ? "" : fmt::format("cd '{}' && ", directory);
+  command += fmt::format("'{}' {} > '{}' 2> '{}' < /dev/null", binary, arguments, out_path, err_path);
+  const int status = std::system(command.c_str());
+  CommandResult result;
+  result.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+  result.out = slurp(out_path);
+  result.err = slurp(err_path);
+  std::remove(out_path.c_str());
+  std::remove(err_path.c_str());
+  std::remove(dir.c_str());
+  return result;
+}
+
+}  // namespace dsrl::testing

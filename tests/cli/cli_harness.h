@@ -1,0 +1,21 @@
+#pragma once
+// Runs the dsrl binary (path from $DSRL_BINARY, set by CTest) and captures what it prints.
+
+#include <string>
+
+namespace dsrl::testing {
+
+struct CommandResult {
+  int exit_code = -1;
+  std::string out;
+  std::string err;
+};
+
+/// Runs `dsrl <arguments>` through the shell (arguments are passed as written) in `directory`
+/// (the current one if empty).
+CommandResult run_dsrl(const std::string& arguments, const std::string& directory = "");
+
+/// A fresh temporary directory for one test.
+std::string make_temp_dir();
+
+}  // namespace dsrl::testing
