@@ -1,0 +1,4 @@
+file(GLOB EVAL_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
+if(EVAL_TEST_SOURCES AND TARGET dsrl_eval)
+  dsrl_test(eval_tests SOURCES ${EVAL_TEST_SOURCES} DEPS dsrl_eval)
+endif()

@@ -1,0 +1,4 @@
+file(GLOB EXPERIMENT_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
+if(EXPERIMENT_TEST_SOURCES AND TARGET dsrl_experiment)
+  dsrl_test(experiment_tests SOURCES ${EXPERIMENT_TEST_SOURCES} DEPS dsrl_experiment)
+endif()

@@ -1,0 +1,1 @@
+dsrl_test(plant_tests SOURCES plant_test.cpp DEPS dsrl_plant)
