@@ -46,7 +46,7 @@ function(dsrl_test name)
   target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/src ${PROJECT_SOURCE_DIR}/tests)
   target_link_libraries(${name} PRIVATE ${T_DEPS} GTest::gtest GTest::gmock GTest::gtest_main)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60
-                       PROPERTIES ENVIRONMENT "DSRL_BINARY=$<TARGET_FILE:dsrl>")
+                       PROPERTIES ENVIRONMENT "DSRL_BINARY=${PROJECT_BINARY_DIR}/dsrl")
 endfunction()
 
 if(DSRL_BUILD_TESTS)

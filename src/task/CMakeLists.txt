@@ -1,0 +1,3 @@
+dsrl_module(task
+  SOURCES task.cpp registry.cpp toml.cpp
+  DEPS dsrl_plant tomlplusplus::tomlplusplus fmt::fmt)

@@ -1,0 +1,184 @@
+#include "dsrl/task/task.h"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+
+#include "dsrl/core/error.h"
+
+namespace dsrl::task {
+
+ActionSpace::ActionSpace(Box bounds, std::vector<Vector> actions)
+    : bounds_(std::move(bounds)), actions_(std::move(actions)) {}
+
+ActionSpace ActionSpace::box(Vector low, Vector high) {
+  return ActionSpace(Box(std::move(low), std::move(high), "actions"), {});
+}
+
+ActionSpace ActionSpace::discrete(std::vector<Vector> actions) {
+  require(!actions.empty(), "actions.set must list at least one action");
+  const Eigen::Index dim = actions.front().size();
+  require(dim >= 1, "actions.set: an action must have at least one entry");
+  Vector low = actions.front(), high = actions.front();
+  for (std::size_t i = 0; i < actions.size(); ++i) {
+    require(actions[i].size() == dim,
+            fmt::format("actions.set[{}] has {} entries, expected {}", i + 1, actions[i].size(), dim));
+    require(actions[i].allFinite(), fmt::format("actions.set[{}] is not finite", i + 1));
+    low = low.cwiseMin(actions[i]);
+    high = high.cwiseMax(actions[i]);
+  }
+  return ActionSpace(Box(low, high, "actions"), std::move(actions));
+}
+
+const Vector& ActionSpace::action(int index) const {
+  DSRL_ASSERT(index >= 0 && index < size());
+  return actions_[static_cast<std::size_t>(index)];
+}
+
+namespace {
+
+void require_dim(int dim, int state_dim, const std::string& field) {
+  require(dim == state_dim,
+          fmt::format("{} has dimension {} but the plant's state has {}", field, dim, state_dim));
+}
+
+// Shortest decimal text that reads back to the same double, so specs are exact.
+std::string number(double value) { return fmt::format("{}", value); }
+
+std::string offset(int index, double center) {
+  if (center == 0.0) return fmt::format("x{}", index + 1);
+  return center > 0 ? fmt::format("(x{} - {})", index + 1, number(center))
+                    : fmt::format("(x{} + {})", index + 1, number(-center));
+}
+
+std::string distance_expression(const Vector& center) {
+  std::string sum;
+  for (Eigen::Index i = 0; i < center.size(); ++i) {
+    if (i > 0) sum += " + ";
+    sum += offset(static_cast<int>(i), center[i]) + "^2";
+  }
+  return fmt::format("sqrt({})", sum);
+}
+
+}  // namespace
+
+std::string derived_spec(const Region& target, const std::vector<Region>& unsafe) {
+  std::string reach;
+  if (target.is_ball()) {
+    reach = fmt::format("F[1,{{T}}]({} <= {})", distance_expression(target.ball().center()),
+                        number(target.ball().radius()));
+  } else {
+    const Box& box = target.bounding_box();
+    std::string inside;
+    for (int i = 0; i < box.dim(); ++i) {
+      if (i > 0) inside += " & ";
+      inside += fmt::format("x{0} >= {1} & x{0} <= {2}", i + 1, number(box.low()[i]),
+                            number(box.high()[i]));
+    }
+    reach = fmt::format("F[1,{{T}}]({})", inside);
+  }
+  std::string spec = reach;
+  for (const Region& set : unsafe) {
+    if (set.is_ball()) {
+      spec += fmt::format(" & G[1,{{T}}]({} > {})", distance_expression(set.ball().center()),
+                          number(set.ball().radius()));
+    } else {
+      const Box& box = set.bounding_box();
+      std::string outside;
+      for (int i = 0; i < box.dim(); ++i) {
+        if (i > 0) outside += " | ";
+        outside += fmt::format("x{0} < {1} | x{0} > {2}", i + 1, number(box.low()[i]),
+                               number(box.high()[i]));
+      }
+      spec += fmt::format(" & G[1,{{T}}]({})", outside);
+    }
+  }
+  return spec;
+}
+
+Task::Task(TaskDefinition definition) : d_(std::move(definition)) {
+  require(!d_.name.empty(), "name must not be empty");
+  require(d_.plant != nullptr, "plant is missing");
+  const int n = d_.plant->state_dim();
+  require(d_.actions.has_value(), "actions are missing");
+  require(d_.actions->dim() == d_.plant->action_dim(),
+          fmt::format("actions have dimension {} but the plant takes {} inputs", d_.actions->dim(),
+                      d_.plant->action_dim()));
+  require(d_.initial.has_value(), "initial box is missing");
+  require_dim(d_.initial->dim(), n, "initial");
+  require(d_.target.has_value(), "target is missing");
+  require_dim(d_.target->dim(), n, "target");
+  for (std::size_t i = 0; i < d_.unsafe.size(); ++i) {
+    require_dim(d_.unsafe[i].dim(), n, fmt::format("unsafe[{}]", i + 1));
+  }
+  require(d_.deadline >= 1, fmt::format("deadline must be >= 1 (got {})", d_.deadline));
+  if (d_.deadlines.empty()) d_.deadlines = {d_.deadline};
+  for (int deadline : d_.deadlines) {
+    require(deadline >= 1, fmt::format("deadlines must be >= 1 (got {})", deadline));
+  }
+  if (d_.state_limit) {
+    require_dim(d_.state_limit->dim(), n, "limits");
+    require(d_.state_limit->contains(d_.initial->low()) && d_.state_limit->contains(d_.initial->high()),
+            "initial box must lie inside the limits box");
+  }
+  for (int index : d_.features.angles) {
+    require(index >= 0 && index < n,
+            fmt::format("observation.angles: state index {} is out of range 1..{}", index + 1, n));
+  }
+  if (d_.spec.empty()) d_.spec = derived_spec(*d_.target, d_.unsafe);
+
+  const Box& target_box = d_.target->bounding_box();
+  Vector low = d_.initial->low().cwiseMin(target_box.low());
+  Vector high = d_.initial->high().cwiseMax(target_box.high());
+  for (int i = 0; i < n; ++i) {
+    if (high[i] - low[i] <= 0.0) {
+      low[i] -= 1.0;
+      high[i] += 1.0;
+    }
+  }
+  observation_box_.emplace(low, high, "observation box");
+}
+
+Task::Task(const Task& other)
+    : d_{other.d_.name,        other.d_.description, other.d_.plant->clone(),
+         other.d_.actions,     other.d_.initial,     other.d_.target,
+         other.d_.unsafe,      other.d_.deadline,    other.d_.deadlines,
+         other.d_.state_limit, other.d_.spec,        other.d_.features},
+      observation_box_(other.observation_box_) {}
+
+Task& Task::operator=(const Task& other) {
+  if (this != &other) *this = Task(other);
+  return *this;
+}
+
+Task::~Task() = default;
+
+std::string Task::spec(int deadline) const {
+  require(deadline >= 1, fmt::format("deadline must be >= 1 (got {})", deadline));
+  std::string text = d_.spec;
+  const std::string placeholder = "{T}", value = std::to_string(deadline);
+  for (std::size_t at = text.find(placeholder); at != std::string::npos;
+       at = text.find(placeholder, at + value.size())) {
+    text.replace(at, placeholder.size(), value);
+  }
+  return text;
+}
+
+std::vector<std::string> Task::signal_names() const {
+  std::vector<std::string> names;
+  for (int i = 0; i < state_dim(); ++i) names.push_back(fmt::format("x{}", i + 1));
+  return names;
+}
+
+bool Task::within_limits(const Eigen::Ref<const Vector>& x) const {
+  if (!x.allFinite()) return false;
+  return !d_.state_limit || d_.state_limit->contains(x);
+}
+
+bool Task::in_unsafe(const Eigen::Ref<const Vector>& x) const {
+  return std::any_of(d_.unsafe.begin(), d_.unsafe.end(),
+                     [&](const Region& set) { return set.contains(x); });
+}
+
+}  // namespace dsrl::task

@@ -1,0 +1,410 @@
+// The TOML task format (DESIGN.md §3), read with toml++ and written back by hand so that the
+// output is stable and reads back to the same text.
+
+#include "dsrl/task/toml.h"
+
+#include <fmt/format.h>
+#include <fmt/ranges.h>
+
+#include <fstream>
+#include <set>
+#include <sstream>
+#include <toml++/toml.h>
+
+#include "dsrl/core/error.h"
+
+namespace dsrl::task {
+
+namespace {
+
+// ---- reading ----------------------------------------------------------------------------------
+
+class Reader {
+ public:
+  explicit Reader(std::string_view source) : source_(source) {}
+
+  [[noreturn]] void fail(const std::string& field, const std::string& message) const {
+    throw InvalidArgument(fmt::format("{}: {} {}", source_, field, message));
+  }
+
+  void check_keys(const toml::table& table, const std::string& prefix,
+                  const std::set<std::string>& allowed) const {
+    for (const auto& [key, value] : table) {
+      const std::string name(key.str());
+      if (!allowed.contains(name)) {
+        fail(prefix.empty() ? name : prefix + "." + name,
+             fmt::format("is not a known key (expected one of: {})", fmt::join(allowed, ", ")));
+      }
+    }
+  }
+
+  const toml::table& table(const toml::table& parent, const std::string& key,
+                           const std::string& field) const {
+    const toml::node* node = parent.get(key);
+    if (node == nullptr) fail(field, "is missing");
+    if (!node->is_table()) fail(field, "must be a table");
+    return *node->as_table();
+  }
+
+  double number(const toml::node& node, const std::string& field) const {
+    if (auto value = node.value<double>(); value && (node.is_floating_point() || node.is_integer())) {
+      return *value;
+    }
+    fail(field, "must be a number");
+  }
+
+  double number(const toml::table& parent, const std::string& key, const std::string& field) const {
+    const toml::node* node = parent.get(key);
+    if (node == nullptr) fail(field, "is missing");
+    return number(*node, field);
+  }
+
+  long long integer(const toml::table& parent, const std::string& key, const std::string& field) const {
+    const toml::node* node = parent.get(key);
+    if (node == nullptr) fail(field, "is missing");
+    if (!node->is_integer()) fail(field, "must be a whole number");
+    return *node->value<long long>();
+  }
+
+  std::string string(const toml::table& parent, const std::string& key, const std::string& field) const {
+    const toml::node* node = parent.get(key);
+    if (node == nullptr) fail(field, "is missing");
+    if (!node->is_string()) fail(field, "must be a string");
+    return *node->value<std::string>();
+  }
+
+  Vector vector(const toml::node* node, const std::string& field) const {
+    if (node == nullptr) fail(field, "is missing");
+    if (!node->is_array()) fail(field, "must be an array of numbers");
+    const toml::array& array = *node->as_array();
+    if (array.empty()) fail(field, "must not be empty");
+    Vector out(static_cast<Eigen::Index>(array.size()));
+    for (std::size_t i = 0; i < array.size(); ++i) {
+      out[static_cast<Eigen::Index>(i)] = number(array[i], fmt::format("{}[{}]", field, i + 1));
+    }
+    return out;
+  }
+
+  Vector vector(const toml::table& parent, const std::string& key, const std::string& field) const {
+    return vector(parent.get(key), field);
+  }
+
+  Matrix matrix(const toml::table& parent, const std::string& key, const std::string& field) const {
+    const toml::node* node = parent.get(key);
+    if (node == nullptr) fail(field, "is missing");
+    if (!node->is_array() || node->as_array()->empty()) fail(field, "must be an array of rows");
+    const toml::array& rows = *node->as_array();
+    Matrix out;
+    for (std::size_t r = 0; r < rows.size(); ++r) {
+      const Vector row = vector(&rows[r], fmt::format("{}[{}]", field, r + 1));
+      if (r == 0) out.resize(static_cast<Eigen::Index>(rows.size()), row.size());
+      if (row.size() != out.cols()) {
+        fail(field, fmt::format("row {} has {} entries but row 1 has {}", r + 1, row.size(), out.cols()));
+      }
+      out.row(static_cast<Eigen::Index>(r)) = row.transpose();
+    }
+    return out;
+  }
+
+  Box box(const toml::table& table, const std::string& field) const {
+    check_keys(table, field, {"low", "high"});
+    return Box(vector(table, "low", field + ".low"), vector(table, "high", field + ".high"), field);
+  }
+
+  Region region(const toml::table& table, const std::string& field) const {
+    const bool ball = table.contains("center") || table.contains("radius");
+    const bool box_given = table.contains("low") || table.contains("high");
+    if (ball && box_given) fail(field, "must be a ball (center, radius) or a box (low, high), not both");
+    if (!ball && !box_given) fail(field, "needs center and radius (a ball) or low and high (a box)");
+    if (box_given) return Region(this->box(table, field));
+    check_keys(table, field, {"center", "radius"});
+    return Region(Ball(vector(table, "center", field + ".center"),
+                       number(table, "radius", field + ".radius"), field));
+  }
+
+ private:
+  std::string source_;
+};
+
+std::unique_ptr<plant::Plant> read_plant(const Reader& in, const toml::table& plant, double dt,
+                                         int action_dim) {
+  const std::string type = in.string(plant, "type", "plant.type");
+  if (type == "linear") {
+    in.check_keys(plant, "plant", {"type", "time", "A", "B"});
+    std::string time = "continuous";
+    if (plant.contains("time")) time = in.string(plant, "time", "plant.time");
+    if (time != "continuous" && time != "discrete") {
+      in.fail("plant.time", fmt::format("must be \"continuous\" or \"discrete\" (got \"{}\")", time));
+    }
+    Matrix A = in.matrix(plant, "A", "plant.A");
+    Matrix B = in.matrix(plant, "B", "plant.B");
+    if (A.rows() != A.cols()) {
+      in.fail("plant.A", fmt::format("must be square (got {}x{})", A.rows(), A.cols()));
+    }
+    if (B.rows() != A.rows()) {
+      in.fail("plant.B", fmt::format("has {} rows but plant.A has {}", B.rows(), A.rows()));
+    }
+    return std::make_unique<plant::LinearPlant>(
+        std::move(A), std::move(B), dt,
+        time == "continuous" ? plant::LinearPlant::Time::continuous : plant::LinearPlant::Time::discrete);
+  }
+  if (type == "ode") {
+    in.check_keys(plant, "plant", {"type", "rhs", "substeps"});
+    const toml::node* rhs = plant.get("rhs");
+    if (rhs == nullptr) in.fail("plant.rhs", "is missing");
+    if (!rhs->is_array() || rhs->as_array()->empty()) {
+      in.fail("plant.rhs", "must be an array of expression strings, one per state");
+    }
+    std::vector<std::string> expressions;
+    for (std::size_t i = 0; i < rhs->as_array()->size(); ++i) {
+      const toml::node& item = (*rhs->as_array())[i];
+      if (!item.is_string()) in.fail(fmt::format("plant.rhs[{}]", i + 1), "must be a string");
+      expressions.push_back(*item.value<std::string>());
+    }
+    long long substeps = 4;
+    if (plant.contains("substeps")) substeps = in.integer(plant, "substeps", "plant.substeps");
+    if (substeps < 1) in.fail("plant.substeps", fmt::format("must be >= 1 (got {})", substeps));
+    return std::make_unique<plant::ExpressionOdePlant>(std::move(expressions), action_dim, dt,
+                                                       static_cast<int>(substeps));
+  }
+  if (type == "pendulum") {
+    in.check_keys(plant, "plant", {"type"});
+    return std::make_unique<plant::PendulumPlant>();
+  }
+  if (type == "chain") {
+    in.check_keys(plant, "plant", {"type", "length"});
+    const long long length = in.integer(plant, "length", "plant.length");
+    if (length < 1) in.fail("plant.length", fmt::format("must be >= 1 (got {})", length));
+    return std::make_unique<plant::ChainPlant>(static_cast<int>(length));
+  }
+  in.fail("plant.type",
+          fmt::format("must be \"linear\", \"ode\", \"pendulum\" or \"chain\" (got \"{}\")", type));
+}
+
+// ---- writing ----------------------------------------------------------------------------------
+
+std::string quoted(std::string_view text) {
+  std::string out = "\"";
+  for (char c : text) {
+    switch (c) {
+      case '"': out += "\\\""; break;
+      case '\\': out += "\\\\"; break;
+      case '\n': out += "\\n"; break;
+      case '\t': out += "\\t"; break;
+      default:
+        if (static_cast<unsigned char>(c) < 0x20) {
+          out += fmt::format("\\u{:04x}", c);
+        } else {
+          out += c;
+        }
+    }
+  }
+  return out + "\"";
+}
+
+std::string number_text(double value) {
+  std::string text = fmt::format("{}", value);
+  return text;
+}
+
+std::string vector_text(const Vector& x) {
+  std::vector<std::string> items;
+  for (Eigen::Index i = 0; i < x.size(); ++i) items.push_back(number_text(x[i]));
+  return fmt::format("[{}]", fmt::join(items, ", "));
+}
+
+std::string matrix_text(const Matrix& m) {
+  std::vector<std::string> rows;
+  for (Eigen::Index r = 0; r < m.rows(); ++r) rows.push_back(vector_text(m.row(r).transpose()));
+  return fmt::format("[{}]", fmt::join(rows, ", "));
+}
+
+void write_region(std::ostringstream& out, const Region& region) {
+  if (region.is_ball()) {
+    out << "center = " << vector_text(region.ball().center()) << "\n";
+    out << "radius = " << number_text(region.ball().radius()) << "\n";
+  } else {
+    out << "low = " << vector_text(region.bounding_box().low()) << "\n";
+    out << "high = " << vector_text(region.bounding_box().high()) << "\n";
+  }
+}
+
+}  // namespace
+
+Task task_from_toml(std::string_view text, std::string_view source) {
+  toml::table root;
+  try {
+    root = toml::parse(text, source);
+  } catch (const toml::parse_error& e) {
+    const auto& where = e.source().begin;
+    throw ParseError(fmt::format("{}:{}:{}: TOML syntax error: {}", source, where.line, where.column,
+                                 e.description()),
+                     static_cast<int>(where.line), static_cast<int>(where.column));
+  }
+  const Reader in(source);
+  in.check_keys(root, "", {"name", "description", "dt", "deadline", "deadlines", "spec", "plant",
+                           "actions", "initial", "target", "unsafe", "limits", "observation"});
+  TaskDefinition d;
+  d.name = in.string(root, "name", "name");
+  if (d.name.empty()) in.fail("name", "must not be empty");
+  if (root.contains("description")) d.description = in.string(root, "description", "description");
+  const long long deadline = in.integer(root, "deadline", "deadline");
+  if (deadline < 1) in.fail("deadline", fmt::format("must be >= 1 (got {})", deadline));
+  d.deadline = static_cast<int>(deadline);
+  if (const toml::node* node = root.get("deadlines")) {
+    if (!node->is_array()) in.fail("deadlines", "must be an array of whole numbers");
+    for (std::size_t i = 0; i < node->as_array()->size(); ++i) {
+      const toml::node& item = (*node->as_array())[i];
+      const std::string field = fmt::format("deadlines[{}]", i + 1);
+      if (!item.is_integer()) in.fail(field, "must be a whole number");
+      if (*item.value<long long>() < 1) in.fail(field, "must be >= 1");
+      d.deadlines.push_back(static_cast<int>(*item.value<long long>()));
+    }
+  }
+  if (root.contains("spec")) d.spec = in.string(root, "spec", "spec");
+
+  const toml::table& actions = in.table(root, "actions", "actions");
+  if (actions.contains("set")) {
+    in.check_keys(actions, "actions", {"set"});
+    const toml::node* set = actions.get("set");
+    if (!set->is_array() || set->as_array()->empty()) in.fail("actions.set", "must be a non-empty array of actions");
+    std::vector<Vector> choices;
+    for (std::size_t i = 0; i < set->as_array()->size(); ++i) {
+      choices.push_back(in.vector(&(*set->as_array())[i], fmt::format("actions.set[{}]", i + 1)));
+    }
+    d.actions = ActionSpace::discrete(std::move(choices));
+  } else {
+    in.check_keys(actions, "actions", {"low", "high"});
+    d.actions = ActionSpace::box(in.vector(actions, "low", "actions.low"),
+                                 in.vector(actions, "high", "actions.high"));
+  }
+
+  const toml::table& plant = in.table(root, "plant", "plant");
+  const std::string type = in.string(plant, "type", "plant.type");
+  const bool builtin_plant = type == "pendulum" || type == "chain";
+  double dt = 1.0;
+  if (!builtin_plant || root.contains("dt")) {
+    dt = in.number(root, "dt", "dt");
+    if (!(dt > 0)) in.fail("dt", fmt::format("must be > 0 (got {})", dt));
+  }
+  d.plant = read_plant(in, plant, dt, d.actions->dim());
+  if (builtin_plant && root.contains("dt") && dt != d.plant->dt()) {
+    in.fail("dt", fmt::format("must be {} for a {} plant (got {})", d.plant->dt(), type, dt));
+  }
+
+  d.initial = in.box(in.table(root, "initial", "initial"), "initial");
+  d.target = in.region(in.table(root, "target", "target"), "target");
+  if (const toml::node* unsafe = root.get("unsafe")) {
+    if (!unsafe->is_array_of_tables()) in.fail("unsafe", "must be written as [[unsafe]] tables");
+    for (std::size_t i = 0; i < unsafe->as_array()->size(); ++i) {
+      d.unsafe.push_back(in.region(*(*unsafe->as_array())[i].as_table(), fmt::format("unsafe[{}]", i + 1)));
+    }
+  }
+  if (root.contains("limits")) d.state_limit = in.box(in.table(root, "limits", "limits"), "limits");
+  if (root.contains("observation")) {
+    const toml::table& observation = in.table(root, "observation", "observation");
+    in.check_keys(observation, "observation", {"angles", "scale"});
+    if (const toml::node* angles = observation.get("angles")) {
+      if (!angles->is_array()) in.fail("observation.angles", "must be an array of state indices (1-based)");
+      for (std::size_t i = 0; i < angles->as_array()->size(); ++i) {
+        const toml::node& item = (*angles->as_array())[i];
+        if (!item.is_integer()) in.fail(fmt::format("observation.angles[{}]", i + 1), "must be a whole number");
+        d.features.angles.push_back(static_cast<int>(*item.value<long long>()) - 1);
+      }
+    }
+    if (const toml::node* scale = observation.get("scale")) {
+      if (!scale->is_boolean()) in.fail("observation.scale", "must be true or false");
+      d.features.scale = *scale->value<bool>();
+    }
+  }
+  try {
+    return Task(std::move(d));
+  } catch (const InvalidArgument& e) {
+    throw InvalidArgument(fmt::format("{}: {}", source, e.what()));
+  }
+}
+
+Task task_from_toml_file(const std::string& path) {
+  std::ifstream file(path);
+  require(file.good(), fmt::format("cannot read task file '{}'", path));
+  std::stringstream text;
+  text << file.rdbuf();
+  return task_from_toml(text.str(), path);
+}
+
+std::string task_to_toml(const Task& task) {
+  std::ostringstream out;
+  out << "name = " << quoted(task.name()) << "\n";
+  if (!task.description().empty()) out << "description = " << quoted(task.description()) << "\n";
+  out << "dt = " << number_text(task.dt()) << "\n";
+  out << "deadline = " << task.deadline() << "\n";
+  out << "deadlines = [" << fmt::format("{}", fmt::join(task.deadlines(), ", ")) << "]\n";
+  out << "spec = " << quoted(task.spec_template()) << "\n";
+
+  out << "\n[plant]\n";
+  const plant::Plant& plant = task.plant();
+  if (const auto* linear = dynamic_cast<const plant::LinearPlant*>(&plant)) {
+    out << "type = \"linear\"\n";
+    out << "time = "
+        << (linear->time() == plant::LinearPlant::Time::continuous ? "\"continuous\"" : "\"discrete\"")
+        << "\n";
+    out << "A = " << matrix_text(linear->A()) << "\n";
+    out << "B = " << matrix_text(linear->B()) << "\n";
+  } else if (const auto* ode = dynamic_cast<const plant::OdePlant*>(&plant)) {
+    std::vector<std::string> expressions;
+    if (const auto* parsed = dynamic_cast<const plant::ExpressionOdePlant*>(ode)) {
+      expressions = parsed->expressions();
+    } else if (dynamic_cast<const plant::AttitudePlant*>(ode) != nullptr) {
+      expressions = plant::AttitudePlant::rhs_expressions();
+    } else {
+      throw InvalidArgument(fmt::format("task '{}': its ODE plant cannot be written as TOML", task.name()));
+    }
+    std::vector<std::string> items;
+    for (const auto& e : expressions) items.push_back(quoted(e));
+    out << "type = \"ode\"\n";
+    out << "rhs = [" << fmt::format("{}", fmt::join(items, ", ")) << "]\n";
+    out << "substeps = " << ode->substeps() << "\n";
+  } else if (dynamic_cast<const plant::PendulumPlant*>(&plant) != nullptr) {
+    out << "type = \"pendulum\"\n";
+  } else if (const auto* chain = dynamic_cast<const plant::ChainPlant*>(&plant)) {
+    out << "type = \"chain\"\n";
+    out << "length = " << chain->length() << "\n";
+  } else {
+    throw InvalidArgument(fmt::format("task '{}': its plant cannot be written as TOML", task.name()));
+  }
+
+  out << "\n[actions]\n";
+  if (task.actions().is_discrete()) {
+    std::vector<std::string> items;
+    for (const Vector& a : task.actions().actions()) items.push_back(vector_text(a));
+    out << "set = [" << fmt::format("{}", fmt::join(items, ", ")) << "]\n";
+  } else {
+    out << "low = " << vector_text(task.actions().bounds().low()) << "\n";
+    out << "high = " << vector_text(task.actions().bounds().high()) << "\n";
+  }
+  out << "\n[initial]\n";
+  out << "low = " << vector_text(task.initial().low()) << "\n";
+  out << "high = " << vector_text(task.initial().high()) << "\n";
+  out << "\n[target]\n";
+  write_region(out, task.target());
+  for (const Region& set : task.unsafe()) {
+    out << "\n[[unsafe]]\n";
+    write_region(out, set);
+  }
+  if (task.state_limit()) {
+    out << "\n[limits]\n";
+    out << "low = " << vector_text(task.state_limit()->low()) << "\n";
+    out << "high = " << vector_text(task.state_limit()->high()) << "\n";
+  }
+  const ObservationFeatures& features = task.features();
+  if (!features.angles.empty() || !features.scale) {
+    out << "\n[observation]\n";
+    std::vector<int> angles;
+    for (int index : features.angles) angles.push_back(index + 1);
+    out << "angles = [" << fmt::format("{}", fmt::join(angles, ", ")) << "]\n";
+    out << "scale = " << (features.scale ? "true" : "false") << "\n";
+  }
+  return out.str();
+}
+
+}  // namespace dsrl::task
