@@ -1,0 +1,72 @@
+// Layer kernels at the sizes SAC uses: one dense layer's forward (bias + GEMM + ReLU), its backward
+// (weight gradient and input gradient), and a whole 3-layer MLP forward+backward. Reported as
+// GFLOP/s (multiply-adds count 2) so the figures compare with the single core's ~216 GFLOP/s peak.
+
+#include <benchmark/benchmark.h>
+
+#include <vector>
+
+#include "dsrl/nn/adam.h"
+#include "dsrl/nn/mlp.h"
+
+namespace {
+
+using dsrl::Rng;
+using dsrl::nn::Mlp;
+using dsrl::nn::MlpBatch;
+
+void set_flops(benchmark::State& state, double flops_per_iter) {
+  state.counters["GFLOPs"] = benchmark::Counter(flops_per_iter * 1e-9 * state.iterations(),
+                                                benchmark::Counter::kIsRate);
+}
+
+// args: in, out, batch
+void BM_DenseForward(benchmark::State& state) {
+  const int in = state.range(0), out = state.range(1), batch = state.range(2);
+  Rng rng(1);
+  Mlp<float> net(in, {out}, 1);
+  net.init_default(rng);
+  MlpBatch<float> b(net, batch);
+  b.input().setRandom();
+  for (auto _ : state) {
+    dsrl::nn::forward(net, b);
+    benchmark::DoNotOptimize(b.output().data());
+  }
+  set_flops(state, 2.0 * in * out * batch + 2.0 * out * batch);
+}
+BENCHMARK(BM_DenseForward)->Args({64, 64, 100})->Args({256, 256, 256})->Args({4, 256, 256});
+
+void BM_MlpForwardBackward(benchmark::State& state) {
+  const int in = state.range(0), hidden = state.range(1), batch = state.range(2);
+  Rng rng(1);
+  Mlp<float> net(in, {hidden, hidden}, 1);
+  net.init_default(rng);
+  MlpBatch<float> b(net, batch);
+  b.input().setRandom();
+  std::vector<float> grad(net.num_params());
+  for (auto _ : state) {
+    dsrl::nn::forward(net, b);
+    b.output_grad().setConstant(1.0f / batch);
+    std::fill(grad.begin(), grad.end(), 0.0f);
+    dsrl::nn::backward(net, b, grad.data(), 0, 0);
+    benchmark::DoNotOptimize(grad.data());
+  }
+  // backward = weight gradients of all layers + input gradients of the upper two
+  const double fwd = net.forward_flops(batch);
+  set_flops(state, fwd + fwd + 2.0 * batch * (hidden * hidden + hidden));
+}
+BENCHMARK(BM_MlpForwardBackward)->Args({4, 64, 100})->Args({4, 256, 256})->Args({23, 256, 256});
+
+void BM_Adam(benchmark::State& state) {
+  const int n = state.range(0);
+  dsrl::nn::Adam<float> adam(n);
+  std::vector<float> p(n, 1.0f), g(n, 0.01f);
+  for (auto _ : state) {
+    adam.step(p, g);
+    benchmark::DoNotOptimize(p.data());
+  }
+  state.SetItemsProcessed(state.iterations() * n);
+}
+BENCHMARK(BM_Adam)->Arg(4609)->Arg(67329);
+
+}  // namespace

@@ -1,0 +1,2 @@
+file(GLOB DSRL_NN_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+dsrl_module(nn SOURCES ${DSRL_NN_SOURCES} DEPS dsrl_core Eigen3::Eigen fmt::fmt)
