@@ -69,8 +69,9 @@ endforeach()
 add_subdirectory(apps/dsrl)
 
 if(DSRL_BUILD_TESTS)
+  # DSRL_SKIP_TEST_MODULES: a list of modules whose tests are not built (for a quick local build).
   foreach(module IN LISTS DSRL_MODULES)
-    if(EXISTS ${PROJECT_SOURCE_DIR}/tests/${module}/CMakeLists.txt)
+    if(EXISTS ${PROJECT_SOURCE_DIR}/tests/${module}/CMakeLists.txt AND NOT module IN_LIST DSRL_SKIP_TEST_MODULES)
       add_subdirectory(tests/${module})
     endif()
   endforeach()

@@ -34,10 +34,10 @@ struct Transition {
   int t = 0;
   int deadline = 0;
   const Vector* previous_state = nullptr;
-  const Vector* state = nullptr;  ///< s_t; for a failure, the last finite state s_{t-1}
+  const Vector* state = nullptr;  ///< s_t; for a failure, the last valid state s_{t-1}
   const Vector* action = nullptr;
   double previous_distance = 0.0;  ///< d(s_{t-1}) to the target's centre
-  double distance = 0.0;           ///< d(s_t); for a failure d(s_{t-1})
+  double distance = 0.0;           ///< d(*state)
   bool in_target = false;          ///< s_t in the target
   bool first_reach = false;        ///< s_t in the target and no earlier s_k was
   bool reached = false;            ///< some s_k, k <= t, in the target

@@ -1,0 +1,3 @@
+dsrl_module(env
+  SOURCES env.cpp propositions.cpp
+  DEPS dsrl_reward)

@@ -1,0 +1,230 @@
+#include "dsrl/env/env.h"
+
+#include <fmt/format.h>
+#include <fmt/ranges.h>
+
+#include <cmath>
+
+#include "dsrl/core/error.h"
+
+namespace dsrl::env {
+
+std::string to_string(ObservationKind kind) {
+  switch (kind) {
+    case ObservationKind::plain: return "plain";
+    case ObservationKind::time: return "time";
+    case ObservationKind::rmdp: return "rmdp";
+    case ObservationKind::rmdp_compact: return "rmdp-compact";
+  }
+  DSRL_ASSERT(false);
+  return "";
+}
+
+std::vector<std::string> observation_kind_names() { return {"plain", "time", "rmdp", "rmdp-compact"}; }
+
+ObservationKind parse_observation_kind(std::string_view name) {
+  for (ObservationKind kind : {ObservationKind::plain, ObservationKind::time, ObservationKind::rmdp,
+                               ObservationKind::rmdp_compact}) {
+    if (to_string(kind) == name) return kind;
+  }
+  throw InvalidArgument(fmt::format("unknown observation '{}' (expected one of: {})", name,
+                                    fmt::join(observation_kind_names(), ", ")));
+}
+
+double default_gamma(reward::RewardKind reward, ObservationKind observation) {
+  const bool deadline_safe = reward == reward::RewardKind::ds || reward == reward::RewardKind::ds_pac;
+  return deadline_safe && observation != ObservationKind::plain ? 1.0 : 0.99;
+}
+
+namespace {
+
+int feature_dim(const task::Task& task) {
+  return task.state_dim() + static_cast<int>(task.features().angles.size());
+}
+
+int observation_size(const task::Task& task, ObservationKind kind, int deadline) {
+  const int features = feature_dim(task);
+  switch (kind) {
+    case ObservationKind::plain: return features;
+    case ObservationKind::time: return features + 1;
+    case ObservationKind::rmdp: return features + 1 + deadline + 1;
+    case ObservationKind::rmdp_compact: return features + 3;
+  }
+  DSRL_ASSERT(false);
+  return 0;
+}
+
+int resolve_deadline(const task::Task& task, int requested) {
+  require(requested >= 0, fmt::format("deadline must be >= 1 (got {})", requested));
+  return requested == 0 ? task.deadline() : requested;
+}
+
+}  // namespace
+
+Env::Env(task::Task task, EnvConfig config)
+    : task_(std::move(task)),
+      config_(config),
+      deadline_(resolve_deadline(task_, config.deadline)),
+      observation_dim_(observation_size(task_, config.observation, deadline_)),
+      reward_(reward::make_reward(config.reward, task_, deadline_, config.reward_parameters)),
+      state_(Vector::Zero(task_.state_dim())),
+      next_state_(Vector::Zero(task_.state_dim())),
+      action_(Vector::Zero(task_.actions().dim())),
+      observation_(Vector::Zero(observation_dim_)),
+      history_(static_cast<std::size_t>(deadline_), 0.0) {}
+
+Env::Env(const Env& other)
+    : task_(other.task_),
+      config_(other.config_),
+      deadline_(other.deadline_),
+      observation_dim_(other.observation_dim_),
+      reward_(other.reward_->clone()),
+      state_(other.state_),
+      next_state_(other.next_state_),
+      action_(other.action_),
+      observation_(other.observation_),
+      history_(other.history_),
+      t_(other.t_),
+      started_(other.started_),
+      done_(other.done_),
+      summary_(other.summary_) {}
+
+Env& Env::operator=(const Env& other) {
+  if (this != &other) *this = Env(other);
+  return *this;
+}
+
+Env::Env(Env&&) noexcept = default;
+Env& Env::operator=(Env&&) noexcept = default;
+Env::~Env() = default;
+
+double Env::balance() const { return reward_->balance(); }
+
+void Env::reset(Rng& rng) {
+  task_.initial().sample(rng, next_state_);
+  reset(next_state_);
+}
+
+void Env::reset(const Eigen::Ref<const Vector>& s0) {
+  require(s0.size() == task_.state_dim(),
+          fmt::format("reset: initial state has {} entries, expected {}", s0.size(), task_.state_dim()));
+  require(s0.allFinite(), "reset: initial state is not finite");
+  state_ = s0;
+  t_ = 0;
+  started_ = true;
+  done_ = false;
+  summary_ = EpisodeSummary{};
+  std::fill(history_.begin(), history_.end(), 0.0);
+  reward_->reset(state_);
+  write_observation();
+}
+
+StepResult Env::step(const Eigen::Ref<const Vector>& action) {
+  require(!discrete_actions(), fmt::format("task '{}' has discrete actions: step with an index", task_.name()));
+  require(action.size() == action_.size(),
+          fmt::format("step: action has {} entries, expected {}", action.size(), action_.size()));
+  require(action.allFinite(), "step: action is not finite");
+  action_ = action.cwiseMax(action_low()).cwiseMin(action_high());
+  return advance(action_);
+}
+
+StepResult Env::step(int index) {
+  require(discrete_actions(), fmt::format("task '{}' has continuous actions: step with a vector", task_.name()));
+  require(index >= 0 && index < num_actions(),
+          fmt::format("step: action index {} is out of range 0..{}", index, num_actions() - 1));
+  action_ = task_.actions().action(index);
+  return advance(action_);
+}
+
+StepResult Env::advance(const Vector& plant_input) {
+  require(started_, "step: call reset() before the first step");
+  require(!done_, "step: the episode has ended; call reset()");
+  ++t_;
+  const plant::StepStatus status = task_.plant().step(state_, plant_input, next_state_);
+  const bool failure = status == plant::StepStatus::diverged || !task_.within_limits(next_state_);
+  // A failed state (not finite, or outside the limits) is never used: the judgement and the
+  // reward see the last valid state, and the episode ends there.
+  const Vector& judged = failure ? state_ : next_state_;
+  const bool collision = !failure && task_.in_unsafe(judged);
+  const bool in_target = !failure && task_.target().contains(judged);
+  const bool first_reach = in_target && !summary_.reach_step;
+
+  reward::Transition tr;
+  tr.t = t_;
+  tr.deadline = deadline_;
+  tr.previous_state = &state_;
+  tr.state = &judged;
+  tr.action = &plant_input;
+  tr.previous_distance = task_.target().distance_to_center(state_);
+  tr.distance = task_.target().distance_to_center(judged);
+  tr.in_target = in_target;
+  tr.first_reach = first_reach;
+  tr.reached = in_target || summary_.reach_step.has_value();
+  tr.collision = collision;
+  tr.failure = failure;
+  const bool reached_before = summary_.reach_step.has_value();
+  const double r = reward_->step(tr);
+  if (!reached_before && !first_reach) history_[static_cast<std::size_t>(t_ - 1)] = r;
+
+  if (first_reach) summary_.reach_step = t_;
+  if (collision) summary_.collision_step = t_;
+  if (failure) summary_.failure_step = t_;
+  summary_.episode_return += r;
+  summary_.steps = t_;
+  if (!failure) state_.swap(next_state_);
+
+  StepResult result;
+  result.reward = r;
+  if (collision || failure) {
+    result.terminated = true;
+  } else if (t_ == deadline_) {
+    (config_.observation == ObservationKind::plain ? result.truncated : result.terminated) = true;
+  }
+  done_ = result.done();
+  if (done_) {
+    summary_.deadline_safe = summary_.reach_step.has_value() && !summary_.collision_step &&
+                             !summary_.failure_step;
+  }
+  write_observation();
+  return result;
+}
+
+void Env::write_observation() {
+  const task::ObservationFeatures& features = task_.features();
+  const Box& box = task_.observation_box();
+  Eigen::Index k = 0;
+  for (int i = 0; i < task_.state_dim(); ++i) {
+    const bool angle =
+        std::find(features.angles.begin(), features.angles.end(), i) != features.angles.end();
+    if (angle) {
+      observation_[k++] = std::cos(state_[i]);
+      observation_[k++] = std::sin(state_[i]);
+    } else if (features.scale) {
+      observation_[k++] = (state_[i] - box.center()[i]) / box.half_width()[i];
+    } else {
+      observation_[k++] = state_[i];
+    }
+  }
+  const ObservationKind kind = config_.observation;
+  if (kind == ObservationKind::plain) return;
+  observation_[k++] = static_cast<double>(deadline_ - t_) / deadline_;
+  // Reward features are in units of R_reach so that they are O(1) like the state features.
+  const double unit = 1.0 / std::abs(config_.reward_parameters.reach_reward);
+  const double reached = summary_.reach_step ? 1.0 : 0.0;
+  if (kind == ObservationKind::rmdp) {
+    for (double r : history_) observation_[k++] = r * unit;
+    observation_[k++] = reached;
+  } else if (kind == ObservationKind::rmdp_compact) {
+    observation_[k++] = reward_->balance() * unit;
+    observation_[k++] = reached;
+  }
+  DSRL_ASSERT(k == observation_dim_);
+}
+
+void Env::observation(Eigen::Ref<Eigen::VectorXf> out) const {
+  require(out.size() == observation_dim_,
+          fmt::format("observation: buffer has {} entries, expected {}", out.size(), observation_dim_));
+  out = observation_.cast<float>();
+}
+
+}  // namespace dsrl::env

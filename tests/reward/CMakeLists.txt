@@ -1,0 +1,1 @@
+dsrl_test(reward_tests SOURCES reward_test.cpp DEPS dsrl_reward)
