@@ -1,0 +1,578 @@
+#include "dsrl/spec/parser.h"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <array>
+#include <charconv>
+#include <cmath>
+#include <optional>
+#include <unordered_map>
+#include <utility>
+#include <vector>
+
+#include "dsrl/core/error.h"
+
+namespace dsrl::spec {
+
+namespace {
+
+constexpr std::array<std::string_view, 11> kReserved = {
+    "not", "and", "or", "implies", "until", "eventually", "always", "abs", "sqrt", "min", "max"};
+// Parser recursion per nesting level is about a dozen frames; this keeps it far from the stack limit.
+constexpr int kMaxNesting = 200;
+
+bool is_reserved(std::string_view word) {
+  return std::find(kReserved.begin(), kReserved.end(), word) != kReserved.end();
+}
+
+bool is_alpha(char c) { return (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || c == '_'; }
+bool is_digit(char c) { return c >= '0' && c <= '9'; }
+
+enum class Tok {
+  End, Number, Ident, LParen, RParen, LBracket, RBracket, Comma, Colon,
+  Plus, Minus, Star, Slash, Caret, Less, LessEq, Greater, GreaterEq, Bang, Amp, Bar, Arrow
+};
+
+struct Token {
+  Tok kind = Tok::End;
+  int pos = 0;  // byte offset
+  std::string_view text;
+};
+
+/// A parsed piece: either an arithmetic expression or a formula (parentheses hold either).
+struct Item {
+  std::optional<Expr> expr;
+  std::optional<Formula> formula;
+  int begin = 0;  // byte offsets of the piece's text
+  int end = 0;
+  int next = 0;  // offset of the token after it
+};
+
+class Parser {
+ public:
+  Parser(std::string_view text, std::span<const std::string> names) : text_(text) {
+    for (std::size_t i = 0; i < names.size(); ++i) signals_.emplace(names[i], static_cast<int>(i));
+    names_ = names;
+    lex();
+  }
+
+  Formula parse() {
+    Item item = parse_implies();
+    if (item.expr) need_formula(item);
+    if (tok().kind == Tok::RParen) fail(tok().pos, "found ')' without a matching '('");
+    if (tok().kind != Tok::End)
+      fail(tok().pos, fmt::format("expected '&', '|', '->', 'U' or the end of the formula, found {}",
+                                  describe(tok())));
+    return *item.formula;
+  }
+
+ private:
+  // ---- errors ----
+
+  [[noreturn]] void fail(int pos, const std::string& what) const {
+    int line = 1;
+    int line_start = 0;
+    for (int i = 0; i < pos && i < static_cast<int>(text_.size()); ++i) {
+      if (text_[static_cast<std::size_t>(i)] == '\n') {
+        ++line;
+        line_start = i + 1;
+      }
+    }
+    const int column = pos - line_start + 1;
+    const std::string where =
+        line > 1 ? fmt::format("line {}, column {}", line, column) : fmt::format("column {}", column);
+    throw ParseError(fmt::format("{}: {}", where, what), line, column);
+  }
+
+  static std::string printable(std::string_view s) {
+    std::string out;
+    for (char c : s) {
+      const auto u = static_cast<unsigned char>(c);
+      if (u < 0x20 || u >= 0x7f) {
+        out += fmt::format("\\x{:02x}", u);
+      } else {
+        out += c;
+      }
+    }
+    return out;
+  }
+
+  static std::string describe(const Token& t) {
+    if (t.kind == Tok::End) return "the end of the formula";
+    return fmt::format("'{}'", printable(t.text));
+  }
+
+  std::string snippet(const Item& item) const {
+    std::string_view s = text_.substr(static_cast<std::size_t>(item.begin),
+                                      static_cast<std::size_t>(item.end - item.begin));
+    if (s.size() > 40) return printable(s.substr(0, 37)) + "...";
+    return printable(s);
+  }
+
+  Formula need_formula(const Item& item) const {
+    if (item.formula) return *item.formula;
+    const std::string s = snippet(item);
+    fail(item.next, fmt::format("expected a comparison (<, <=, >, >=) after '{}': signals and "
+                                "expressions are real-valued, not formulas (write e.g. '{} > 0')",
+                                s, s));
+  }
+
+  Expr need_expr(const Item& item) const {
+    if (item.expr) return *item.expr;
+    fail(item.begin,
+         fmt::format("expected a numeric expression, found the formula '{}'", snippet(item)));
+  }
+
+  // Factories reject formulas that are too deep or whose horizon is too large; report where.
+  template <class Make>
+  auto build(int pos, Make&& make) const {
+    try {
+      return make();
+    } catch (const InvalidArgument& e) {
+      fail(pos, e.what());
+    }
+  }
+
+  struct NestingGuard {
+    NestingGuard(Parser& p, int pos) : parser(p) {
+      if (++parser.nesting_ > kMaxNesting)
+        parser.fail(pos, fmt::format("formula is nested too deeply (more than {} levels)", kMaxNesting));
+    }
+    ~NestingGuard() { --parser.nesting_; }
+    NestingGuard(const NestingGuard&) = delete;
+    NestingGuard& operator=(const NestingGuard&) = delete;
+    Parser& parser;
+  };
+
+  // ---- lexer ----
+
+  void lex() {
+    const int n = static_cast<int>(text_.size());
+    int i = 0;
+    const auto at = [&](int k) { return k < n ? text_[static_cast<std::size_t>(k)] : '\0'; };
+    while (true) {
+      while (i < n && (at(i) == ' ' || at(i) == '\t' || at(i) == '\n' || at(i) == '\r')) ++i;
+      if (i >= n) break;
+      const int start = i;
+      const char c = at(i);
+      Tok kind = Tok::End;
+      if (is_digit(c) || (c == '.' && is_digit(at(i + 1)))) {
+        while (is_digit(at(i))) ++i;
+        if (at(i) == '.') {
+          ++i;
+          while (is_digit(at(i))) ++i;
+        }
+        if ((at(i) == 'e' || at(i) == 'E') &&
+            (is_digit(at(i + 1)) || ((at(i + 1) == '+' || at(i + 1) == '-') && is_digit(at(i + 2))))) {
+          i += 2;
+          while (is_digit(at(i))) ++i;
+        }
+        kind = Tok::Number;
+      } else if (is_alpha(c)) {
+        while (is_alpha(at(i)) || is_digit(at(i))) ++i;
+        kind = Tok::Ident;
+      } else {
+        const char d = at(i + 1);
+        ++i;
+        switch (c) {
+          case '(': kind = Tok::LParen; break;
+          case ')': kind = Tok::RParen; break;
+          case '[': kind = Tok::LBracket; break;
+          case ']': kind = Tok::RBracket; break;
+          case ',': kind = Tok::Comma; break;
+          case ':': kind = Tok::Colon; break;
+          case '+': kind = Tok::Plus; break;
+          case '/': kind = Tok::Slash; break;
+          case '^': kind = Tok::Caret; break;
+          case '*':
+            kind = d == '*' ? Tok::Caret : Tok::Star;  // RTAMT writes powers as **
+            if (d == '*') ++i;
+            break;
+          case '-':
+            kind = d == '>' ? Tok::Arrow : Tok::Minus;
+            if (d == '>') ++i;
+            break;
+          case '<':
+            kind = d == '=' ? Tok::LessEq : Tok::Less;
+            if (d == '=') ++i;
+            break;
+          case '>':
+            kind = d == '=' ? Tok::GreaterEq : Tok::Greater;
+            if (d == '=') ++i;
+            break;
+          case '&':
+            kind = Tok::Amp;
+            if (d == '&') ++i;
+            break;
+          case '|':
+            kind = Tok::Bar;
+            if (d == '|') ++i;
+            break;
+          case '!':
+            if (d == '=') fail(start, "'!=' is not supported: comparisons are <, <=, >, >=");
+            kind = Tok::Bang;
+            break;
+          case '=':
+            fail(start, "'=' is not supported: comparisons are <, <=, >, >= (robustness needs an order)");
+          default:
+            fail(start, fmt::format("unexpected character '{}'",
+                                    printable(text_.substr(static_cast<std::size_t>(start), 1))));
+        }
+      }
+      tokens_.push_back({kind, start, text_.substr(static_cast<std::size_t>(start),
+                                                   static_cast<std::size_t>(i - start))});
+    }
+    tokens_.push_back({Tok::End, n, {}});
+  }
+
+  const Token& tok() const { return tokens_[index_]; }
+  const Token& peek() const { return tokens_[std::min(index_ + 1, tokens_.size() - 1)]; }
+  int prev_end() const {
+    const Token& t = tokens_[index_ - 1];
+    return t.pos + static_cast<int>(t.text.size());
+  }
+  void advance() {
+    if (index_ + 1 < tokens_.size()) ++index_;
+  }
+  bool is_word(std::string_view w) const { return tok().kind == Tok::Ident && tok().text == w; }
+
+  Item make_formula(Formula f, int begin) const {
+    Item item;
+    item.formula = std::move(f);
+    item.begin = begin;
+    item.end = prev_end();
+    item.next = tok().pos;
+    return item;
+  }
+  Item make_expr(Expr e, int begin) const {
+    Item item;
+    item.expr = std::move(e);
+    item.begin = begin;
+    item.end = prev_end();
+    item.next = tok().pos;
+    return item;
+  }
+
+  // ---- formulas ----
+
+  bool at_implies() const { return tok().kind == Tok::Arrow || is_word("implies"); }
+  bool at_or() const { return tok().kind == Tok::Bar || is_word("or"); }
+  bool at_and() const { return tok().kind == Tok::Amp || is_word("and"); }
+  bool at_until() const {
+    return is_word("until") || is_word("U");
+  }
+
+  Item parse_implies() {
+    const int begin = tok().pos;
+    Item left = parse_or();
+    if (!at_implies()) return left;
+    Formula premise = need_formula(left);
+    advance();
+    NestingGuard guard(*this, tok().pos);
+    Formula conclusion = need_formula(parse_implies());
+    return make_formula(build(begin, [&] { return Formula::implication(premise, conclusion); }), begin);
+  }
+
+  Item parse_or() {
+    const int begin = tok().pos;
+    Item first = parse_and();
+    if (!at_or()) return first;
+    std::vector<Formula> operands{need_formula(first)};
+    while (at_or()) {
+      advance();
+      operands.push_back(need_formula(parse_and()));
+    }
+    return make_formula(build(begin, [&] { return Formula::disjunction(std::move(operands)); }), begin);
+  }
+
+  Item parse_and() {
+    const int begin = tok().pos;
+    Item first = parse_until();
+    if (!at_and()) return first;
+    std::vector<Formula> operands{need_formula(first)};
+    while (at_and()) {
+      advance();
+      operands.push_back(need_formula(parse_until()));
+    }
+    return make_formula(build(begin, [&] { return Formula::conjunction(std::move(operands)); }), begin);
+  }
+
+  Item parse_until() {
+    const int begin = tok().pos;
+    Item left = parse_unary_formula();
+    if (!at_until()) return left;
+    Formula lhs = need_formula(left);
+    const std::string name(tok().text);
+    advance();
+    const auto [a, b] = parse_interval(name);
+    NestingGuard guard(*this, tok().pos);
+    Formula rhs = need_formula(parse_until());
+    return make_formula(build(begin, [&] { return Formula::until(a, b, lhs, rhs); }), begin);
+  }
+
+  Item parse_unary_formula() {
+    const int begin = tok().pos;
+    if (tok().kind == Tok::Bang || is_word("not")) {
+      NestingGuard guard(*this, begin);
+      advance();
+      Formula operand = need_formula(parse_unary_formula());
+      return make_formula(build(begin, [&] { return Formula::negation(operand); }), begin);
+    }
+    const bool word = is_word("eventually") || is_word("always");
+    const bool letter = (is_word("F") || is_word("G")) &&
+                        (peek().kind == Tok::LBracket || !signals_.contains(std::string(tok().text)));
+    if (word || letter) {
+      const std::string name(tok().text);
+      const bool eventually = name == "F" || name == "eventually";
+      advance();
+      const auto [a, b] = parse_interval(name);
+      NestingGuard guard(*this, begin);
+      Formula operand = need_formula(parse_unary_formula());
+      return make_formula(build(begin, [&] {
+                            return eventually ? Formula::eventually(a, b, operand)
+                                              : Formula::always(a, b, operand);
+                          }),
+                          begin);
+    }
+    return parse_comparison();
+  }
+
+  std::pair<int, int> parse_interval(const std::string& op) {
+    if (tok().kind != Tok::LBracket)
+      fail(tok().pos, fmt::format("expected '[' after '{}': temporal operators need a bounded "
+                                  "interval of time steps, e.g. {}[0,5]",
+                                  op, op));
+    const int open = tok().pos;
+    advance();
+    const int a = parse_bound();
+    if (tok().kind != Tok::Comma && tok().kind != Tok::Colon)
+      fail(tok().pos, fmt::format("expected ',' or ':' between the interval bounds, found {}",
+                                  describe(tok())));
+    advance();
+    const int b = parse_bound();
+    if (tok().kind != Tok::RBracket)
+      fail(tok().pos, fmt::format("expected ']' to close the interval opened at column {}, found {}",
+                                  open + 1, describe(tok())));
+    advance();
+    if (b < a)
+      fail(open, fmt::format("interval [{},{}] is empty: the upper bound must not be below the "
+                             "lower bound",
+                             a, b));
+    return {a, b};
+  }
+
+  int parse_bound() {
+    const Token t = tok();
+    if (t.kind != Tok::Number)
+      fail(t.pos, fmt::format("expected a non-negative integer interval bound, found {}", describe(t)));
+    if (!std::all_of(t.text.begin(), t.text.end(), is_digit))
+      fail(t.pos, fmt::format("interval bound '{}' is not an integer: bounds count time steps",
+                              printable(t.text)));
+    long long value = 0;
+    const auto [ptr, ec] = std::from_chars(t.text.data(), t.text.data() + t.text.size(), value);
+    if (ec != std::errc() || value > kMaxBound)
+      fail(t.pos, fmt::format("interval bound '{}' is too large (at most {})", printable(t.text),
+                              kMaxBound));
+    advance();
+    return static_cast<int>(value);
+  }
+
+  // ---- expressions ----
+
+  static bool is_comparison(Tok k) {
+    return k == Tok::Less || k == Tok::LessEq || k == Tok::Greater || k == Tok::GreaterEq;
+  }
+
+  Item parse_comparison() {
+    const int begin = tok().pos;
+    Item left = parse_additive();
+    if (!is_comparison(tok().kind)) return left;
+    Expr lhs = need_expr(left);
+    const Tok op = tok().kind;
+    advance();
+    Expr rhs = need_expr(parse_additive());
+    if (is_comparison(tok().kind))
+      fail(tok().pos, "comparisons do not chain: write 'a < x & x < b' instead of 'a < x < b'");
+    const Comparison c = op == Tok::Less     ? Comparison::Less
+                         : op == Tok::LessEq ? Comparison::LessEqual
+                         : op == Tok::Greater ? Comparison::Greater
+                                              : Comparison::GreaterEqual;
+    return make_formula(build(begin, [&] { return Formula::predicate(lhs, c, rhs); }), begin);
+  }
+
+  Item parse_additive() {
+    const int begin = tok().pos;
+    Item left = parse_multiplicative();
+    while (tok().kind == Tok::Plus || tok().kind == Tok::Minus) {
+      Expr lhs = need_expr(left);
+      const ExprKind kind = tok().kind == Tok::Plus ? ExprKind::Add : ExprKind::Sub;
+      advance();
+      Expr rhs = need_expr(parse_multiplicative());
+      left = make_expr(build(begin, [&] { return Expr::binary(kind, lhs, rhs); }), begin);
+    }
+    return left;
+  }
+
+  Item parse_multiplicative() {
+    const int begin = tok().pos;
+    Item left = parse_unary_minus();
+    while (tok().kind == Tok::Star || tok().kind == Tok::Slash) {
+      Expr lhs = need_expr(left);
+      const ExprKind kind = tok().kind == Tok::Star ? ExprKind::Mul : ExprKind::Div;
+      advance();
+      Expr rhs = need_expr(parse_unary_minus());
+      left = make_expr(build(begin, [&] { return Expr::binary(kind, lhs, rhs); }), begin);
+    }
+    return left;
+  }
+
+  Item parse_unary_minus() {
+    const int begin = tok().pos;
+    if (tok().kind != Tok::Minus) return parse_power();
+    advance();
+    NestingGuard guard(*this, tok().pos);
+    Expr operand = need_expr(parse_unary_minus());
+    return make_expr(build(begin, [&] { return Expr::unary(ExprKind::Neg, operand); }), begin);
+  }
+
+  Item parse_power() {
+    const int begin = tok().pos;
+    Item base = parse_primary();
+    if (tok().kind != Tok::Caret) return base;
+    Expr lhs = need_expr(base);
+    advance();
+    NestingGuard guard(*this, tok().pos);
+    Expr exponent = need_expr(parse_unary_minus());
+    return make_expr(build(begin, [&] { return Expr::binary(ExprKind::Pow, lhs, exponent); }), begin);
+  }
+
+  Item parse_primary() {
+    const Token t = tok();
+    switch (t.kind) {
+      case Tok::Number: {
+        double value = 0.0;
+        const auto [ptr, ec] = std::from_chars(t.text.data(), t.text.data() + t.text.size(), value);
+        if (ec != std::errc() || ptr != t.text.data() + t.text.size() || !std::isfinite(value))
+          fail(t.pos, fmt::format("number '{}' is out of range", printable(t.text)));
+        advance();
+        return make_expr(Expr::number(value), t.pos);
+      }
+      case Tok::LParen: {
+        advance();
+        NestingGuard guard(*this, t.pos);
+        Item inner = parse_implies();
+        if (tok().kind != Tok::RParen)
+          fail(tok().pos, fmt::format("expected ')' to close the '(' at column {}, found {}",
+                                      t.pos + 1, describe(tok())));
+        advance();
+        inner.begin = t.pos;
+        inner.end = prev_end();
+        inner.next = tok().pos;
+        return inner;
+      }
+      case Tok::Ident:
+        return parse_identifier();
+      default:
+        fail(t.pos, fmt::format("expected a formula or an expression (a number, a signal, a "
+                                "function or '('), found {}",
+                                describe(t)));
+    }
+  }
+
+  Item parse_identifier() {
+    const Token t = tok();
+    const std::string name(t.text);
+    if (name == "abs" || name == "sqrt" || name == "min" || name == "max") return parse_call(name);
+    if (is_reserved(name))
+      fail(t.pos, fmt::format("expected a formula or an expression, found the keyword '{}'", name));
+    const auto found = signals_.find(name);
+    if (found == signals_.end()) {
+      std::string known;
+      for (std::size_t i = 0; i < names_.size() && i < 12; ++i)
+        known += fmt::format("{}{}", i > 0 ? ", " : "", names_[i]);
+      if (names_.size() > 12) known += ", ...";
+      fail(t.pos, fmt::format("unknown signal '{}' ({})", name,
+                              names_.empty() ? std::string("no signals are defined")
+                                             : "signals: " + known));
+    }
+    advance();
+    return make_expr(Expr::signal(found->second, name), t.pos);
+  }
+
+  Item parse_call(const std::string& name) {
+    const int begin = tok().pos;
+    advance();
+    if (tok().kind != Tok::LParen)
+      fail(tok().pos, fmt::format("expected '(' after '{}', found {}", name, describe(tok())));
+    const int open = tok().pos;
+    advance();
+    NestingGuard guard(*this, open);
+    std::vector<Expr> args{need_expr(parse_implies())};
+    while (tok().kind == Tok::Comma) {
+      advance();
+      args.push_back(need_expr(parse_implies()));
+    }
+    if (tok().kind != Tok::RParen)
+      fail(tok().pos, fmt::format("expected ',' or ')' in the arguments of '{}' (opened at column "
+                                  "{}), found {}",
+                                  name, open + 1, describe(tok())));
+    const bool unary = name == "abs" || name == "sqrt";
+    if (unary && args.size() != 1)
+      fail(begin, fmt::format("'{}' takes one argument, found {}", name, args.size()));
+    if (!unary && args.size() < 2)
+      fail(begin, fmt::format("'{}' takes two or more arguments, found {}", name, args.size()));
+    advance();
+    return make_expr(build(begin,
+                           [&] {
+                             if (unary)
+                               return Expr::unary(name == "abs" ? ExprKind::Abs : ExprKind::Sqrt,
+                                                  args[0]);
+                             const ExprKind kind = name == "min" ? ExprKind::Min : ExprKind::Max;
+                             Expr folded = args[0];
+                             for (std::size_t i = 1; i < args.size(); ++i)
+                               folded = Expr::binary(kind, folded, args[i]);
+                             return folded;
+                           }),
+                     begin);
+  }
+
+  std::string_view text_;
+  std::span<const std::string> names_;
+  std::unordered_map<std::string, int> signals_;
+  std::vector<Token> tokens_;
+  std::size_t index_ = 0;
+  int nesting_ = 0;
+};
+
+void check_signal_names(std::span<const std::string> names) {
+  for (std::size_t i = 0; i < names.size(); ++i) {
+    const std::string& name = names[i];
+    const bool identifier = !name.empty() && is_alpha(name[0]) &&
+                            std::all_of(name.begin(), name.end(),
+                                        [](char c) { return is_alpha(c) || is_digit(c); });
+    require(identifier, fmt::format("signal name '{}' is not an identifier (letters, digits and "
+                                    "'_', not starting with a digit)",
+                                    name));
+    require(!is_reserved(name), fmt::format("signal name '{}' is a reserved word", name));
+    for (std::size_t j = 0; j < i; ++j)
+      require(names[j] != name, fmt::format("signal name '{}' appears twice", name));
+  }
+}
+
+}  // namespace
+
+Formula parse_formula(std::string_view text, std::span<const std::string> signal_names) {
+  check_signal_names(signal_names);
+  return Parser(text, signal_names).parse();
+}
+
+std::vector<std::string> state_signal_names(int dimension) {
+  require(dimension >= 0, fmt::format("state dimension {} is negative", dimension));
+  std::vector<std::string> names;
+  names.reserve(static_cast<std::size_t>(dimension));
+  for (int i = 1; i <= dimension; ++i) names.push_back(fmt::format("x{}", i));
+  return names;
+}
+
+}  // namespace dsrl::spec

@@ -1,0 +1,3 @@
+dsrl_test(spec_tests
+  SOURCES semantics_test.cpp parser_test.cpp monitor_test.cpp
+  DEPS dsrl_spec)
