@@ -1,0 +1,100 @@
+// dsrl optimal: the bracket on the best deadline-safe rate; dsrl eval: a trained run's rate.
+
+#include <fmt/format.h>
+
+#include <chrono>
+#include <cstdint>
+#include <string>
+
+#include "command.h"
+#include "dsrl/core/error.h"
+#include "dsrl/eval/optimal.h"
+#include "dsrl/task/registry.h"
+
+namespace dsrl::cli {
+namespace {
+
+struct OptimalOptions {
+  std::string task;
+  int deadline = 0;
+  int points = 1000;
+  std::uint64_t seed = 0;
+  int threads = 1;
+  int max_iterations = eval::SearchBudget{}.max_iterations;
+  int max_starts = eval::SearchBudget{}.max_starts;
+  double max_seconds = 0.0;
+  bool json = false;
+};
+
+void run_optimal(const OptimalOptions& o) {
+  const task::Task task = task::load_task(o.task);
+  eval::OptimalConfig config;
+  config.deadline = o.deadline;
+  config.points = o.points;
+  config.seed = o.seed;
+  config.threads = o.threads;
+  config.budget.max_iterations = o.max_iterations;
+  config.budget.max_starts = o.max_starts;
+  if (o.max_seconds > 0.0) config.budget.max_seconds = o.max_seconds;
+  const auto start = std::chrono::steady_clock::now();
+  const eval::OptimalResult r = eval::optimal_bracket(task, config);
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  if (o.json) {
+    print_json({{"task", r.task},
+                {"deadline", r.deadline},
+                {"p_star_lo", r.p_star_lo},
+                {"p_star_hi", r.p_star_hi},
+                {"points", r.points},
+                {"witnesses", r.witnesses},
+                {"certified_unreachable", r.certified_unreachable},
+                {"undecided", r.points - r.witnesses - r.certified_unreachable},
+                {"ci95", {r.ci95.lo, r.ci95.hi}},
+                {"seed", o.seed},
+                {"seconds", seconds},
+                {"method", r.method}});
+    return;
+  }
+  fmt::print("{} T={}: P* in [{:.3f}, {:.3f}] on {} points ({} witnesses, {} certified "
+             "unreachable, {} undecided); 95% for P* itself: [{:.3f}, {:.3f}]; {:.1f} s\n",
+             r.task, r.deadline, r.p_star_lo, r.p_star_hi, r.points, r.witnesses,
+             r.certified_unreachable, r.points - r.witnesses - r.certified_unreachable, r.ci95.lo,
+             r.ci95.hi, seconds);
+  fmt::print("method: {}\n", r.method);
+}
+
+void add_optimal(CLI::App& app) {
+  auto options = std::make_shared<OptimalOptions>();
+  CLI::App* cmd = app.add_subcommand(
+      "optimal", "Bracket the best deadline-safe rate any controller can reach (P*)");
+  cmd->add_option("--task", options->task, "Built-in task name or TOML file")->required();
+  cmd->add_option("--deadline", options->deadline, "Deadline T (default: the task's)")
+      ->check(CLI::NonNegativeNumber);
+  cmd->add_option("--points", options->points, "Initial states drawn from the initial box")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  cmd->add_option("--seed", options->seed, "Seed of the states and the searches")
+      ->capture_default_str();
+  cmd->add_option("--threads", options->threads, "Worker threads")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  cmd->add_option("--max-iterations", options->max_iterations,
+                  "Gradient iterations per optimisation start")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  cmd->add_option("--max-starts", options->max_starts, "Optimisation starts per state")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  cmd->add_option("--max-seconds", options->max_seconds,
+                  "Wall-clock limit per state (0: none; a limit makes results machine-dependent)")
+      ->check(CLI::NonNegativeNumber);
+  cmd->add_flag("--json", options->json, "Print one JSON object");
+  cmd->callback([options]() { run_optimal(*options); });
+}
+
+void add_commands(CLI::App& app) { add_optimal(app); }
+
+}  // namespace
+}  // namespace dsrl::cli
+
+DSRL_REGISTER_COMMANDS(55, dsrl::cli::add_commands)

@@ -1,0 +1,82 @@
+#pragma once
+// The deadline-safe rate of a deterministic controller on N initial states drawn uniformly from
+// the task's initial box (the paper's metric, Sec. VI-A), with a confidence interval and the
+// breakdown of the failures.
+//
+// The states depend only on the task and the seed, so every controller evaluated with the same
+// seed sees the same states (paired comparisons). Episodes are rolled out in fixed batches of
+// kEvaluationBatch states, one policy call per step for the whole batch; batches are spread over
+// threads, and because a batch's contents do not depend on the thread count, neither does the result.
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <optional>
+#include <vector>
+
+#include "dsrl/core/sets.h"
+#include "dsrl/env/env.h"
+#include "dsrl/eval/interval.h"
+
+namespace dsrl::eval {
+
+inline constexpr int kEvaluationBatch = 250;
+
+/// A deterministic controller acting on many observations at once: column j of `observations`
+/// (observation_dim rows) gets column j of `actions` (action_dim rows for continuous actions, one
+/// row holding the action index for discrete ones). Need not be thread-safe: evaluate() asks the
+/// factory for one instance per thread.
+class BatchPolicy {
+ public:
+  virtual ~BatchPolicy() = default;
+  virtual void act(const Eigen::Ref<const Eigen::MatrixXf>& observations,
+                   Eigen::Ref<Eigen::MatrixXf> actions) = 0;
+};
+using PolicyFactory = std::function<std::unique_ptr<BatchPolicy>()>;
+
+struct EvaluationConfig {
+  int points = 1000;
+  std::uint64_t seed = 0;
+  int threads = 1;
+  double confidence = 0.95;
+  IntervalMethod interval = IntervalMethod::wilson;
+  bool keep_episodes = false;  ///< fill EvaluationResult::episodes
+};
+
+/// Outcome classes partition the episodes: deadline_safe + collided + failed + missed = points.
+/// `reached` counts every episode that reached by T, also those that collided afterwards.
+struct EvaluationResult {
+  int points = 0;
+  int deadline = 0;
+  int deadline_safe = 0;
+  int reached = 0;
+  int collided = 0;  ///< hit an unsafe set at some step 1..T
+  int failed = 0;    ///< left the state limit or diverged (without a collision first)
+  int missed = 0;    ///< neither collided nor failed, but did not reach by T
+  double ds_rate = 0.0;
+  Interval ci;  ///< at EvaluationConfig::confidence, for ds_rate
+  double reach_rate = 0.0;
+  double collision_rate = 0.0;
+  double failure_rate = 0.0;
+  double miss_rate = 0.0;
+  /// Mean first reach step over the episodes that reached; empty if none did.
+  std::optional<double> mean_reach_step;
+  std::vector<env::EpisodeSummary> episodes;
+};
+
+/// The N initial states of an evaluation: uniform in the initial box, drawn in order from Rng(seed).
+/// @throws InvalidArgument if points < 1.
+std::vector<Vector> evaluation_states(const task::Task& task, int points, std::uint64_t seed);
+
+/// Rolls the policy out from each evaluation state in copies of `prototype` (its task, reward,
+/// observation and deadline). @throws InvalidArgument if points or threads < 1, confidence is not
+/// in (0, 1), or the factory returns nothing; rethrows what the policy throws.
+EvaluationResult evaluate(const env::Env& prototype, const PolicyFactory& policy,
+                          const EvaluationConfig& config);
+
+/// The same on given initial states.
+EvaluationResult evaluate_states(const env::Env& prototype, const PolicyFactory& policy,
+                                 const std::vector<Vector>& states, const EvaluationConfig& config);
+
+}  // namespace dsrl::eval

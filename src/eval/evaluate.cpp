@@ -1,0 +1,143 @@
+#include "dsrl/eval/evaluate.h"
+
+#include <fmt/format.h>
+
+#include <atomic>
+#include <cmath>
+#include <exception>
+#include <mutex>
+#include <thread>
+
+#include "dsrl/core/error.h"
+
+namespace dsrl::eval {
+
+std::vector<Vector> evaluation_states(const task::Task& task, int points, std::uint64_t seed) {
+  require(points >= 1, fmt::format("evaluate: points must be >= 1 (got {})", points));
+  Rng rng(seed);
+  std::vector<Vector> states(points, Vector(task.state_dim()));
+  for (Vector& s : states) task.initial().sample(rng, s);
+  return states;
+}
+
+EvaluationResult evaluate(const env::Env& prototype, const PolicyFactory& policy,
+                          const EvaluationConfig& config) {
+  return evaluate_states(prototype, policy,
+                         evaluation_states(prototype.task(), config.points, config.seed), config);
+}
+
+namespace {
+
+// Rolls out states[begin, end) together: one policy call per step for the episodes still running.
+void rollout_batch(std::vector<env::Env>& envs, BatchPolicy& policy,
+                   const std::vector<Vector>& states, int begin, int end,
+                   std::vector<env::EpisodeSummary>& out, Eigen::MatrixXf& observations,
+                   Eigen::MatrixXf& actions, std::vector<int>& running) {
+  const int count = end - begin;
+  for (int i = 0; i < count; ++i) envs[i].reset(states[begin + i]);
+  const bool discrete = envs[0].discrete_actions();
+  Eigen::VectorXf column(envs[0].observation_dim());
+  Vector action(envs[0].action_dim());
+  while (true) {
+    running.clear();
+    for (int i = 0; i < count; ++i)
+      if (!envs[i].episode_done()) running.push_back(i);
+    if (running.empty()) break;
+    const int active = static_cast<int>(running.size());
+    for (int c = 0; c < active; ++c) {
+      envs[running[c]].observation(column);
+      observations.col(c) = column;
+    }
+    policy.act(observations.leftCols(active), actions.leftCols(active));
+    for (int c = 0; c < active; ++c) {
+      env::Env& e = envs[running[c]];
+      if (discrete) {
+        e.step(static_cast<int>(std::lround(actions(0, c))));
+      } else {
+        action = actions.col(c).cast<double>();
+        e.step(action);
+      }
+    }
+  }
+  for (int i = 0; i < count; ++i) out[begin + i] = envs[i].summary();
+}
+
+}  // namespace
+
+EvaluationResult evaluate_states(const env::Env& prototype, const PolicyFactory& policy,
+                                 const std::vector<Vector>& states,
+                                 const EvaluationConfig& config) {
+  require(!states.empty(), "evaluate: no initial states");
+  require(config.threads >= 1,
+          fmt::format("evaluate: threads must be >= 1 (got {})", config.threads));
+  require(config.confidence > 0.0 && config.confidence < 1.0,
+          fmt::format("evaluate: confidence must be in (0, 1) (got {})", config.confidence));
+  require(static_cast<bool>(policy), "evaluate: no policy factory");
+  const int n = static_cast<int>(states.size());
+  const int batches = (n + kEvaluationBatch - 1) / kEvaluationBatch;
+  std::vector<env::EpisodeSummary> episodes(n);
+
+  std::atomic<int> next{0};
+  std::exception_ptr failure;
+  std::mutex failure_mutex;
+  auto worker = [&]() {
+    try {
+      std::unique_ptr<BatchPolicy> controller = policy();
+      require(controller != nullptr, "evaluate: the policy factory returned no policy");
+      // Allocated once per thread, reused by every batch.
+      std::vector<env::Env> envs(std::min(n, kEvaluationBatch), prototype);
+      const int action_rows = prototype.discrete_actions() ? 1 : prototype.action_dim();
+      Eigen::MatrixXf observations(prototype.observation_dim(), envs.size());
+      Eigen::MatrixXf actions(action_rows, envs.size());
+      std::vector<int> running;
+      running.reserve(envs.size());
+      for (int b = next++; b < batches; b = next++) {
+        const int begin = b * kEvaluationBatch;
+        const int end = std::min(n, begin + kEvaluationBatch);
+        rollout_batch(envs, *controller, states, begin, end, episodes, observations, actions,
+                      running);
+      }
+    } catch (...) {
+      const std::lock_guard<std::mutex> lock(failure_mutex);
+      if (!failure) failure = std::current_exception();
+      next = batches;
+    }
+  };
+  const int threads = std::min(config.threads, batches);
+  std::vector<std::thread> pool;
+  for (int t = 1; t < threads; ++t) pool.emplace_back(worker);
+  worker();
+  for (std::thread& t : pool) t.join();
+  if (failure) std::rethrow_exception(failure);
+
+  EvaluationResult r;
+  r.points = n;
+  r.deadline = prototype.deadline();
+  double reach_steps = 0.0;
+  for (const env::EpisodeSummary& e : episodes) {
+    if (e.reach_step) {
+      ++r.reached;
+      reach_steps += *e.reach_step;
+    }
+    if (e.deadline_safe) {
+      ++r.deadline_safe;
+    } else if (e.collision_step) {
+      ++r.collided;
+    } else if (e.failure_step) {
+      ++r.failed;
+    } else {
+      ++r.missed;
+    }
+  }
+  r.ds_rate = static_cast<double>(r.deadline_safe) / n;
+  r.ci = binomial_interval(r.deadline_safe, n, config.confidence, config.interval);
+  r.reach_rate = static_cast<double>(r.reached) / n;
+  r.collision_rate = static_cast<double>(r.collided) / n;
+  r.failure_rate = static_cast<double>(r.failed) / n;
+  r.miss_rate = static_cast<double>(r.missed) / n;
+  if (r.reached > 0) r.mean_reach_step = reach_steps / r.reached;
+  if (config.keep_episodes) r.episodes = std::move(episodes);
+  return r;
+}
+
+}  // namespace dsrl::eval
