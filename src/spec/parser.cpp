@@ -305,7 +305,8 @@ class Parser {
     Formula lhs = need_formula(left);
     const std::string name(tok().text);
     advance();
-    const auto [a, b] = parse_interval(name);
+    const auto [lower, upper] = parse_interval(name);
+    const int a = lower, b = upper;  // clang 14 lambdas cannot capture structured bindings
     NestingGuard guard(*this, tok().pos);
     Formula rhs = need_formula(parse_until());
     return make_formula(build(begin, [&] { return Formula::until(a, b, lhs, rhs); }), begin);
@@ -326,7 +327,8 @@ class Parser {
       const std::string name(tok().text);
       const bool eventually = name == "F" || name == "eventually";
       advance();
-      const auto [a, b] = parse_interval(name);
+      const auto [lower, upper] = parse_interval(name);
+      const int a = lower, b = upper;  // clang 14 lambdas cannot capture structured bindings
       NestingGuard guard(*this, begin);
       Formula operand = need_formula(parse_unary_formula());
       return make_formula(build(begin, [&] {
@@ -545,6 +547,8 @@ class Parser {
   int nesting_ = 0;
 };
 
+}  // namespace
+
 void check_signal_names(std::span<const std::string> names) {
   for (std::size_t i = 0; i < names.size(); ++i) {
     const std::string& name = names[i];
@@ -559,8 +563,6 @@ void check_signal_names(std::span<const std::string> names) {
       require(names[j] != name, fmt::format("signal name '{}' appears twice", name));
   }
 }
-
-}  // namespace
 
 Formula parse_formula(std::string_view text, std::span<const std::string> signal_names) {
   check_signal_names(signal_names);

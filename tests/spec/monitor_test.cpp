@@ -83,6 +83,7 @@ bool same(double a, double b) { return a == b || (std::isnan(a) && std::isnan(b)
 // Online prefix value == offline value of the prefix, for random formulas and traces.
 void check_random(std::uint64_t seed, int formulas, int depth, int max_bound, bool nan_free) {
   Rng rng(seed);
+  long finite = 0, checked = 0;
   for (int i = 0; i < formulas; ++i) {
     const Formula f = testing::random_formula(rng, depth, max_bound, nan_free);
     const int steps = 1 + testing::pick(rng, f.horizon() + 4);
@@ -94,6 +95,8 @@ void check_random(std::uint64_t seed, int formulas, int depth, int max_bound, bo
       for (int t = 0; t < steps; ++t) {
         const double online = monitor.update(trace.row(t));
         const double offline = robustness(f, testing::prefix(trace, t + 1));
+        ++checked;
+        if (std::isfinite(offline)) ++finite;
         if (!same(online, offline)) {
           FAIL() << to_string(f) << " on " << t + 1 << " samples (max_length " << max_length
                  << "): online " << online << ", offline " << offline;
@@ -101,6 +104,8 @@ void check_random(std::uint64_t seed, int formulas, int depth, int max_bound, bo
       }
     }
   }
+  // Most cases must be ordinary numbers, or the comparison proves little.
+  EXPECT_GT(finite, checked / 2) << finite << " finite of " << checked;
 }
 
 TEST(OnlineMonitor, MatchesOfflineOnRandomFormulas) { check_random(1, 4000, 4, 4, false); }

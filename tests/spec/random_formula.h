@@ -27,7 +27,11 @@ inline Expr random_expr(Rng& rng, int depth) {
   switch (pick(rng, 10)) {
     case 0: return Expr::unary(ExprKind::Neg, random_expr(rng, depth - 1));
     case 1: return Expr::unary(ExprKind::Abs, random_expr(rng, depth - 1));
-    case 2: return Expr::unary(ExprKind::Sqrt, random_expr(rng, depth - 1));  // NaN sometimes
+    case 2: {  // NaN now and then, mostly not
+      Expr inner = random_expr(rng, depth - 1);
+      if (pick(rng, 4) != 0) inner = Expr::unary(ExprKind::Abs, inner);
+      return Expr::unary(ExprKind::Sqrt, inner);
+    }
     case 3: return Expr::binary(ExprKind::Sub, random_expr(rng, depth - 1), random_expr(rng, depth - 1));
     case 4: return Expr::binary(ExprKind::Mul, random_expr(rng, depth - 1), random_expr(rng, depth - 1));
     case 5: return Expr::binary(ExprKind::Div, random_expr(rng, depth - 1), random_expr(rng, depth - 1));

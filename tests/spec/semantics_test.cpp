@@ -10,6 +10,8 @@
 #include "dsrl/core/error.h"
 #include "dsrl/spec/evaluate.h"
 #include "dsrl/spec/parser.h"
+#include "spec/random_formula.h"
+#include "dsrl/core/random.h"
 
 namespace dsrl::spec {
 namespace {
@@ -196,6 +198,86 @@ TEST(Formula, BuiltByHandEqualsParsed) {
                                 Expr::unary(ExprKind::Neg, Expr::number(2))));
   EXPECT_EQ(built, parse_formula("F[0,15](x - 1.57 > -2)", kNames));
   EXPECT_EQ(to_string(built), "F[0,15](x - 1.57 > -2)");
+}
+
+// Eq. 5 read literally, recursively, with the cut rule: the reference for the offline evaluator.
+double nmin(double a, double b) { return std::isnan(a) || std::isnan(b) ? NAN : std::min(a, b); }
+double nmax(double a, double b) { return std::isnan(a) || std::isnan(b) ? NAN : std::max(a, b); }
+
+double direct_expr(const Expr& e, const Trace& trace, int t) {
+  const auto ops = e.operands();
+  const auto arg = [&](std::size_t i) { return direct_expr(ops[i], trace, t); };
+  switch (e.kind()) {
+    case ExprKind::Number: return e.value();
+    case ExprKind::Signal: return trace.at(t, e.signal_index());
+    case ExprKind::Neg: return -arg(0);
+    case ExprKind::Abs: return std::fabs(arg(0));
+    case ExprKind::Sqrt: return std::sqrt(arg(0));
+    case ExprKind::Add: return arg(0) + arg(1);
+    case ExprKind::Sub: return arg(0) - arg(1);
+    case ExprKind::Mul: return arg(0) * arg(1);
+    case ExprKind::Div: return arg(0) / arg(1);
+    case ExprKind::Pow: return std::pow(arg(0), arg(1));
+    case ExprKind::Min: return nmin(arg(0), arg(1));
+    case ExprKind::Max: return nmax(arg(0), arg(1));
+  }
+  return NAN;
+}
+
+double direct(const Formula& f, const Trace& trace, int t) {
+  const int last = trace.steps() - 1;
+  const auto ops = f.operands();
+  switch (f.kind()) {
+    case FormulaKind::Predicate: {
+      const double l = direct_expr(f.left(), trace, t), r = direct_expr(f.right(), trace, t);
+      const bool less = f.comparison() == Comparison::Less || f.comparison() == Comparison::LessEqual;
+      return less ? r - l : l - r;
+    }
+    case FormulaKind::Not: return -direct(ops[0], trace, t);
+    case FormulaKind::And:
+    case FormulaKind::Or: {
+      double r = direct(ops[0], trace, t);
+      for (std::size_t i = 1; i < ops.size(); ++i) {
+        const double x = direct(ops[i], trace, t);
+        r = f.kind() == FormulaKind::And ? nmin(r, x) : nmax(r, x);
+      }
+      return r;
+    }
+    case FormulaKind::Implies: return nmax(-direct(ops[0], trace, t), direct(ops[1], trace, t));
+    case FormulaKind::Eventually:
+    case FormulaKind::Always: {
+      const bool ev = f.kind() == FormulaKind::Eventually;
+      double r = ev ? -kInf : kInf;
+      for (int u = t + f.lower(); u <= std::min(t + f.upper(), last); ++u)
+        r = ev ? nmax(r, direct(ops[0], trace, u)) : nmin(r, direct(ops[0], trace, u));
+      return r;
+    }
+    case FormulaKind::Until: {
+      double best = -kInf;
+      for (int u = t + f.lower(); u <= std::min(t + f.upper(), last); ++u) {
+        double m = direct(ops[1], trace, u);
+        for (int w = t; w <= u; ++w) m = nmin(m, direct(ops[0], trace, w));
+        best = nmax(best, m);
+      }
+      return best;
+    }
+  }
+  return NAN;
+}
+
+TEST(Robustness, OfflineEqualsTheLiteralDefinition) {
+  Rng rng(11);
+  for (int i = 0; i < 1500; ++i) {
+    const Formula f = testing::random_formula(rng, 4, 3);
+    const Trace trace = testing::random_trace(rng, 1 + testing::pick(rng, 10));
+    const std::vector<double> all = robustness_signal(f, trace);
+    for (int t = 0; t < trace.steps(); ++t) {
+      const double expected = direct(f, trace, t);
+      const double got = all[static_cast<std::size_t>(t)];
+      ASSERT_TRUE(got == expected || (std::isnan(got) && std::isnan(expected)))
+          << to_string(f) << " at t=" << t << ": " << got << " vs " << expected;
+    }
+  }
 }
 
 }  // namespace

@@ -25,6 +25,10 @@ namespace dsrl::spec {
 ///   or, implies, until, eventually, always, abs, sqrt, min, max) or appears twice.
 Formula parse_formula(std::string_view text, std::span<const std::string> signal_names);
 
+/// @throws InvalidArgument naming the first name that is not an identifier, is a reserved word or
+///   repeats an earlier one (the rules parse_formula applies).
+void check_signal_names(std::span<const std::string> signal_names);
+
 /// The names x1..xn of a task's state, as the built-in and TOML tasks name their signals.
 std::vector<std::string> state_signal_names(int dimension);
 

@@ -1,0 +1,123 @@
+// dsrl stl eval / check through the real binary.
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include <fstream>
+#include <string>
+
+#include "cli_harness.h"
+
+namespace dsrl::testing {
+namespace {
+
+std::string write_file(const std::string& dir, const std::string& name, const std::string& text) {
+  const std::string path = dir + "/" + name;
+  std::ofstream(path) << text;
+  return path;
+}
+
+// x1 - 2 = [-1, 1, -4]; 1 - x2 = [1, 2, -1]
+const char* kTrace = "x1,x2\n1,0\n3,-1\n-2,2\n";
+
+TEST(StlCli, EvalPrintsRobustnessAsJson) {
+  const std::string dir = make_temp_dir();
+  const std::string csv = write_file(dir, "run.csv", kTrace);
+  const CommandResult r = run_dsrl("stl eval --formula 'F[0,2](x1 > 2) & G[0,2](x2 < 1.5)' --trace " + csv + " --json");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j["robustness"].get<double>(), -0.5);  // min(max(-1, 1, -4), min(1.5, 2.5, -0.5))
+  EXPECT_FALSE(j.contains("prefix"));
+  EXPECT_EQ(j["horizon"].get<int>(), 2);
+  EXPECT_TRUE(j["complete"].get<bool>());
+}
+
+TEST(StlCli, EvalPrefixGivesEveryPrefix) {
+  const std::string dir = make_temp_dir();
+  const std::string csv = write_file(dir, "run.csv", kTrace);
+  const CommandResult r = run_dsrl("stl eval --formula 'F[1,3](x1 > 2)' --trace " + csv + " --prefix --json");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  ASSERT_EQ(j["prefix"].size(), 3u);
+  EXPECT_EQ(j["prefix"][0], "-inf");  // F[1,3] over the first sample alone: no sample in the window
+  EXPECT_EQ(j["prefix"][1].get<double>(), 1);
+  EXPECT_EQ(j["prefix"][2].get<double>(), 1);
+  EXPECT_EQ(j["robustness"].get<double>(), 1);
+  EXPECT_FALSE(j["complete"].get<bool>());
+}
+
+TEST(StlCli, EvalHumanText) {
+  const std::string dir = make_temp_dir();
+  const std::string csv = write_file(dir, "run.csv", kTrace);
+  const CommandResult r = run_dsrl("stl eval --formula 'G[0,5](x2 < 3)' --trace " + csv + " --prefix");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("robustness: 1 (satisfied)"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("windows past the end were cut"), std::string::npos) << r.out;
+}
+
+TEST(StlCli, BadInputsFailWithOneLine) {
+  const std::string dir = make_temp_dir();
+  struct Bad {
+    std::string csv;
+    std::string formula;
+    std::string message;
+  };
+  const Bad cases[] = {
+      {"x1,x2\n1,2\n3\n", "x1 > 0", "line 3: expected 2 values (one per header column), found 1"},
+      {"x1,x2\n1,abc\n", "x1 > 0", "line 2, column 2 (x2): 'abc' is not a finite number"},
+      {"x1,x2\n1,nan\n", "x1 > 0", "'nan' is not a finite number"},
+      {"", "x1 > 0", "is empty"},
+      {"x1,x2\n", "x1 > 0", "no rows"},
+      {"x1,x 2\n1,2\n", "x1 > 0", "header: signal name 'x 2' is not an identifier"},
+      {"x1,x2\n1,2\n", "x3 > 0", "column 1: unknown signal 'x3'"},
+      {"x1,x2\n1,2\n", "F[0,1](x1 > 0", "column 14: expected ')'"},
+  };
+  for (const Bad& c : cases) {
+    SCOPED_TRACE(c.message);
+    const std::string csv = write_file(dir, "bad.csv", c.csv);
+    const CommandResult r = run_dsrl("stl eval --formula '" + c.formula + "' --trace " + csv);
+    EXPECT_NE(r.exit_code, 0);
+    EXPECT_EQ(r.err.rfind("dsrl: error: ", 0), 0u) << r.err;
+    EXPECT_NE(r.err.find(c.message), std::string::npos) << r.err;
+    EXPECT_EQ(r.err.find('\n'), r.err.size() - 1) << "one line: " << r.err;
+  }
+  const CommandResult missing = run_dsrl("stl eval --formula 'x1 > 0' --trace " + dir + "/none.csv");
+  EXPECT_NE(missing.exit_code, 0);
+  EXPECT_NE(missing.err.find("cannot read trace file"), std::string::npos) << missing.err;
+}
+
+TEST(StlCli, CheckPrintsCanonicalFormAndHorizon) {
+  const CommandResult r =
+      run_dsrl("stl check --formula 'always[0:2](eventually[0:1](x1>1.5)) and x3<1' --signals x1,x2,x3");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(r.out, "formula: G[0,2](F[0,1](x1 > 1.5)) & x3 < 1\nhorizon: 3\n");
+  const CommandResult j = run_dsrl("stl check --formula '(x2 < 1) U[1,3] (x1 > 2.5)' --signals x1,x2 --json");
+  ASSERT_EQ(j.exit_code, 0) << j.err;
+  const auto out = nlohmann::json::parse(j.out);
+  EXPECT_EQ(out["formula"], "(x2 < 1) U[1,3] (x1 > 2.5)");
+  EXPECT_EQ(out["horizon"].get<int>(), 3);
+}
+
+TEST(StlCli, CheckAgainstATask) {
+  const CommandResult r = run_dsrl("stl check --formula 'F[1,15](x3 > 0)' --task dcmotor");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(r.out, "formula: F[1,15](x3 > 0)\nhorizon: 15\n");
+  const CommandResult bad = run_dsrl("stl check --formula 'x4 > 0' --task dcmotor");
+  EXPECT_NE(bad.exit_code, 0);
+  EXPECT_NE(bad.err.find("unknown signal 'x4' (signals: x1, x2, x3)"), std::string::npos) << bad.err;
+  const CommandResult own = run_dsrl("stl check --task dcmotor --deadline 20 --json");
+  ASSERT_EQ(own.exit_code, 0) << own.err;
+  EXPECT_EQ(nlohmann::json::parse(own.out)["horizon"].get<int>(), 20);
+}
+
+TEST(StlCli, CheckReportsParseErrorsWithTheColumn) {
+  const CommandResult r = run_dsrl("stl check --formula 'F[2,1](x1 > 0)' --signals x1");
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_NE(r.err.find("column 2: interval [2,1] is empty"), std::string::npos) << r.err;
+  const CommandResult none = run_dsrl("stl check --formula 'x1 > 0'");
+  EXPECT_NE(none.exit_code, 0);
+  EXPECT_NE(none.err.find("give --signals or --task"), std::string::npos) << none.err;
+}
+
+}  // namespace
+}  // namespace dsrl::testing
