@@ -1,0 +1,103 @@
+// dsrl bench sac-update: SAC updates per second on a filled replay buffer (issue 4), the figure to
+// set beside ../shared/bench/torch_sac_ref.py run with the same arguments.
+
+#include <fmt/format.h>
+
+#include <chrono>
+#include <memory>
+
+#include "command.h"
+#include "dsrl/agent/sac.h"
+#include "dsrl/core/error.h"
+
+namespace dsrl::cli {
+namespace {
+
+struct BenchSettings {
+  int obs = 3, act = 1, batch = 256, threads = 1;
+  std::string hidden = "256,256";
+  double seconds = 3.0;
+  std::uint64_t seed = 0;
+  bool json = false;
+};
+
+void run_sac_update(const BenchSettings& o) {
+  require(o.obs >= 1 && o.act >= 1, "bench sac-update: --obs and --act must be >= 1");
+  require(o.seconds > 0 && o.seconds <= 3600, "bench sac-update: --seconds must be in (0, 3600]");
+  agent::SacConfig config;
+  config.hidden.clear();
+  for (double v : parse_number_list(o.hidden, "--hidden")) {
+    require(v >= 1 && v == static_cast<int>(v), "--hidden: layer sizes must be whole numbers >= 1");
+    config.hidden.push_back(static_cast<int>(v));
+  }
+  config.batch_size = o.batch;
+  config.threads = o.threads;
+  config.validate();
+  Rng rng(o.seed);
+  agent::SacAgent sac(o.obs, o.act, config, rng);
+  // 100k random transitions, as the PyTorch reference uses.
+  const int n = 100'000;
+  agent::ReplayBuffer buffer(o.obs, o.act, n);
+  Eigen::VectorXf ob(o.obs), a(o.act), ob2(o.obs);
+  for (int i = 0; i < n; ++i) {
+    for (int k = 0; k < o.obs; ++k) ob(k) = static_cast<float>(rng.normal());
+    for (int k = 0; k < o.obs; ++k) ob2(k) = static_cast<float>(rng.normal());
+    for (int k = 0; k < o.act; ++k) a(k) = static_cast<float>(rng.uniform(-1, 1));
+    buffer.add(ob, a, static_cast<float>(rng.normal()), ob2, false);
+  }
+  for (int i = 0; i < 20; ++i) sac.update(buffer, rng);
+  using Clock = std::chrono::steady_clock;
+  const auto t0 = Clock::now();
+  std::int64_t updates = 0;
+  double elapsed = 0;
+  while (elapsed < o.seconds) {
+    for (int i = 0; i < 10; ++i) sac.update(buffer, rng);
+    updates += 10;
+    elapsed = std::chrono::duration<double>(Clock::now() - t0).count();
+  }
+  const double rate = updates / elapsed;
+  const double gflops = rate * sac.update_flops() * 1e-9;
+  if (o.json) {
+    print_json({{"updates_per_s", rate},
+                {"gflops", gflops},
+                {"obs", o.obs},
+                {"act", o.act},
+                {"hidden", config.hidden},
+                {"batch", o.batch},
+                {"threads", o.threads},
+                {"updates", updates},
+                {"seconds", elapsed},
+                {"mflop_per_update", sac.update_flops() * 1e-6}});
+  } else {
+    fmt::print(
+        "sac-update obs={} act={} hidden={} batch={} threads={}: {:.1f} updates/s, {:.1f} "
+        "GFLOP/s ({:.2f} MFLOP per update)\n",
+        o.obs, o.act, o.hidden, o.batch, o.threads, rate, gflops, sac.update_flops() * 1e-6);
+  }
+}
+
+void add_bench(CLI::App& app) {
+  CLI::App* bench = nullptr;
+  for (CLI::App* sub : app.get_subcommands({}))
+    if (sub->get_name() == "bench") bench = sub;
+  if (bench == nullptr) {
+    bench = app.add_subcommand("bench", "Micro-benchmarks of the learning code");
+    bench->require_subcommand(1);
+  }
+  auto* cmd = bench->add_subcommand("sac-update", "SAC updates per second on a filled buffer");
+  auto o = std::make_shared<BenchSettings>();
+  cmd->add_option("--obs", o->obs, "Observation size")->capture_default_str();
+  cmd->add_option("--act", o->act, "Action size")->capture_default_str();
+  cmd->add_option("--hidden", o->hidden, "Hidden layer sizes")->capture_default_str();
+  cmd->add_option("--batch", o->batch, "Batch size")->capture_default_str();
+  cmd->add_option("--seconds", o->seconds, "Measuring time")->capture_default_str();
+  cmd->add_option("--threads", o->threads, "Threads per update (1 or 2)")->capture_default_str();
+  cmd->add_option("--seed", o->seed, "Seed of networks and data")->capture_default_str();
+  cmd->add_flag("--json", o->json, "Print one JSON object");
+  cmd->callback([o] { run_sac_update(*o); });
+}
+
+}  // namespace
+}  // namespace dsrl::cli
+
+DSRL_REGISTER_COMMANDS(60, dsrl::cli::add_bench)

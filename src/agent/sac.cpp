@@ -1,0 +1,368 @@
+#include "dsrl/agent/sac.h"
+
+#include <algorithm>
+#include <cmath>
+#include <condition_variable>
+#include <mutex>
+#include <span>
+#include <thread>
+
+#include "dsrl/nn/check.h"
+
+namespace dsrl::agent {
+
+void SacConfig::validate() const {
+  DSRL_CHECK_ARG(!hidden.empty(), "sac: hidden must list at least one layer size");
+  for (int h : hidden) DSRL_CHECK_ARG(h >= 1, "sac: hidden layer sizes must be >= 1, got {}", h);
+  DSRL_CHECK_ARG(batch_size >= 1, "sac: batch must be >= 1, got {}", batch_size);
+  DSRL_CHECK_ARG(buffer_size >= 1, "sac: buffer-size must be >= 1, got {}", buffer_size);
+  DSRL_CHECK_ARG(learning_starts >= 0, "sac: learning-starts must be >= 0, got {}",
+                 learning_starts);
+  DSRL_CHECK_ARG(learning_rate > 0 && std::isfinite(learning_rate),
+                 "sac: learning-rate must be > 0, got {}", learning_rate);
+  DSRL_CHECK_ARG(gamma >= 0 && gamma <= 1, "sac: gamma must be in [0, 1], got {}", gamma);
+  DSRL_CHECK_ARG(tau >= 0 && tau <= 1, "sac: tau must be in [0, 1], got {}", tau);
+  DSRL_CHECK_ARG(train_freq >= 1, "sac: train-freq must be >= 1, got {}", train_freq);
+  DSRL_CHECK_ARG(gradient_steps >= 0, "sac: gradient-steps must be >= 0, got {}", gradient_steps);
+  DSRL_CHECK_ARG(initial_ent_coef > 0 && std::isfinite(initial_ent_coef),
+                 "sac: ent-coef must be > 0, got {}", initial_ent_coef);
+  DSRL_CHECK_ARG(!target_entropy || std::isfinite(*target_entropy),
+                 "sac: target-entropy must be finite");
+  DSRL_CHECK_ARG(threads == 1 || threads == 2, "sac: threads must be 1 or 2, got {}", threads);
+}
+
+ReplayBuffer::ReplayBuffer(int obs_dim, int act_dim, std::int64_t capacity) : capacity_(capacity) {
+  DSRL_CHECK_ARG(obs_dim >= 1 && act_dim >= 1,
+                 "ReplayBuffer: dimensions must be >= 1, got {} and {}", obs_dim, act_dim);
+  DSRL_CHECK_ARG(capacity >= 1, "ReplayBuffer: capacity must be >= 1, got {}", capacity);
+  // Left uninitialised on purpose: pages of a large buffer are touched only once used.
+  obs_.resize(obs_dim, capacity);
+  act_.resize(act_dim, capacity);
+  next_obs_.resize(obs_dim, capacity);
+  rew_.resize(capacity);
+  done_.resize(capacity);
+}
+
+void ReplayBuffer::add(const Eigen::Ref<const Eigen::VectorXf>& obs,
+                       const Eigen::Ref<const Eigen::VectorXf>& action, float reward,
+                       const Eigen::Ref<const Eigen::VectorXf>& next_obs, bool terminated) {
+  DSRL_CHECK_ARG(
+      obs.size() == obs_.rows() && next_obs.size() == obs_.rows() && action.size() == act_.rows(),
+      "ReplayBuffer::add: expected observations of {} and actions of {} entries", obs_.rows(),
+      act_.rows());
+  obs_.col(pos_) = obs;
+  act_.col(pos_) = action;
+  next_obs_.col(pos_) = next_obs;
+  rew_(pos_) = reward;
+  done_(pos_) = terminated ? 1.0f : 0.0f;
+  pos_ = (pos_ + 1) % capacity_;
+  size_ = std::min(size_ + 1, capacity_);
+}
+
+void ReplayBuffer::set_size_position(std::int64_t size, std::int64_t position) {
+  DSRL_CHECK_ARG(size >= 0 && size <= capacity_ && position >= 0 && position < capacity_ &&
+                     (size == capacity_ || position == size),
+                 "ReplayBuffer: size {} / position {} do not fit capacity {}", size, position,
+                 capacity_);
+  size_ = size;
+  pos_ = position;
+}
+
+// A second thread that runs critic 1's half of each critic phase while the caller runs critic 0's.
+// The halves touch disjoint buffers, so the result is the same as running them in turn.
+struct SacAgent::Parallel {
+  explicit Parallel(SacAgent* agent) : agent(agent), worker([this] { loop(); }) {}
+  ~Parallel() {
+    {
+      std::lock_guard lock(mutex);
+      stop = true;
+      ++posted;
+    }
+    wake.notify_one();
+    worker.join();
+  }
+  void run(bool with_params) {
+    {
+      std::lock_guard lock(mutex);
+      job_with_params = with_params;
+      ++posted;
+    }
+    wake.notify_one();
+    agent->critic_pass(0, with_params);
+    std::unique_lock lock(mutex);
+    finished.wait(lock, [this] { return completed == posted; });
+  }
+  void loop() {
+    std::int64_t seen = 0;
+    for (;;) {
+      bool with_params = false;
+      {
+        std::unique_lock lock(mutex);
+        wake.wait(lock, [&] { return posted != seen; });
+        seen = posted;
+        if (stop) return;
+        with_params = job_with_params;
+      }
+      agent->critic_pass(1, with_params);
+      {
+        std::lock_guard lock(mutex);
+        completed = seen;
+      }
+      finished.notify_one();
+    }
+  }
+
+  SacAgent* agent;
+  std::mutex mutex;
+  std::condition_variable wake, finished;
+  std::int64_t posted = 0, completed = 0;
+  bool job_with_params = false;
+  bool stop = false;
+  std::thread worker;
+};
+
+namespace {
+// Uniform index in [0, n), n > 0, by Lemire's method like Rng::uniform_index, whose argument check
+// builds its message string on every call (a heap allocation per sample).
+std::int64_t uniform_index(Rng& rng, std::uint64_t n) {
+  __uint128_t m = static_cast<__uint128_t>(rng()) * n;
+  auto low = static_cast<std::uint64_t>(m);
+  if (low < n) {
+    const std::uint64_t threshold = (0 - n) % n;
+    while (low < threshold) {
+      m = static_cast<__uint128_t>(rng()) * n;
+      low = static_cast<std::uint64_t>(m);
+    }
+  }
+  return static_cast<std::int64_t>(m >> 64);
+}
+
+std::vector<int> critic_hidden(const SacConfig& c) { return c.hidden; }
+}  // namespace
+
+SacAgent::SacAgent(int obs_dim, int act_dim, const SacConfig& config, Rng& rng)
+    : obs_dim_(obs_dim),
+      act_dim_(act_dim),
+      config_((config.validate(), config)),
+      target_entropy_(static_cast<float>(config.target_entropy.value_or(-double(act_dim)))),
+      actor_(obs_dim, config.hidden, 2 * act_dim),
+      q1_(obs_dim + act_dim, critic_hidden(config), 1),
+      q2_(obs_dim + act_dim, critic_hidden(config), 1),
+      q1_target_(q1_),
+      q2_target_(q2_),
+      actor_opt_(actor_.num_params(), {.lr = config.learning_rate}),
+      q1_opt_(q1_.num_params(), {.lr = config.learning_rate}),
+      q2_opt_(q2_.num_params(), {.lr = config.learning_rate}),
+      alpha_opt_(1, {.lr = config.learning_rate}),
+      log_alpha_(static_cast<float>(std::log(config.initial_ent_coef))),
+      actor_batch_(actor_, config.batch_size),
+      actor_next_batch_(actor_, config.batch_size),
+      q_batch_{nn::MlpBatch<float>(q1_, config.batch_size),
+               nn::MlpBatch<float>(q2_, config.batch_size)},
+      q_target_batch_{nn::MlpBatch<float>(q1_, config.batch_size),
+                      nn::MlpBatch<float>(q2_, config.batch_size)},
+      dist_(act_dim, config.batch_size),
+      next_dist_(act_dim, config.batch_size),
+      act_batch_(actor_, 1),
+      act_dist_(act_dim, 1) {
+  DSRL_CHECK_ARG(obs_dim >= 1 && act_dim >= 1, "SacAgent: dimensions must be >= 1, got {} and {}",
+                 obs_dim, act_dim);
+  // SB3 builds actor then critic (each critic in turn), the targets being copies of the critics.
+  actor_.init_default(rng);
+  q1_.init_default(rng);
+  q2_.init_default(rng);
+  q1_target_ = q1_;
+  q2_target_ = q2_;
+  const int b = config.batch_size;
+  obs_.setZero(obs_dim, b);
+  next_obs_.setZero(obs_dim, b);
+  act_.setZero(act_dim, b);
+  noise_.setZero(act_dim, b);
+  next_noise_.setZero(act_dim, b);
+  d_action_.setZero(act_dim, b);
+  rew_.setZero(b);
+  done_.setZero(b);
+  target_.setZero(b);
+  d_log_prob_.setZero(b);
+  actor_grad_.assign(actor_.num_params(), 0.0f);
+  q_grad_[0].assign(q1_.num_params(), 0.0f);
+  q_grad_[1].assign(q2_.num_params(), 0.0f);
+  indices_.assign(b, 0);
+  act_noise_.setZero(act_dim, 1);
+  if (config.threads == 2) parallel_ = new Parallel(this);
+}
+
+SacAgent::~SacAgent() { delete parallel_; }
+
+double SacAgent::ent_coef() const { return std::exp(static_cast<double>(log_alpha_)); }
+
+void SacAgent::act(const Eigen::Ref<const Eigen::VectorXf>& obs, bool deterministic, Rng& rng,
+                   Eigen::Ref<Eigen::VectorXf> action) {
+  DSRL_CHECK_ARG(obs.size() == obs_dim_ && action.size() == act_dim_,
+                 "SacAgent::act: expected an observation of {} and an action of {} entries, got {} "
+                 "and {}",
+                 obs_dim_, act_dim_, obs.size(), action.size());
+  act_batch_.input().col(0) = obs;
+  nn::forward(actor_, act_batch_);
+  if (deterministic) {
+    nn::SquashedGaussian<float>::mean_action(act_batch_.output(), action);
+    return;
+  }
+  for (int i = 0; i < act_dim_; ++i) act_noise_(i, 0) = static_cast<float>(rng.normal());
+  act_dist_.sample(act_batch_.output(), act_noise_);
+  action = act_dist_.action().col(0);
+}
+
+void SacAgent::gather(const ReplayBuffer& buffer, Rng& rng) {
+  const int b = config_.batch_size;
+  for (int j = 0; j < b; ++j)
+    indices_[j] = uniform_index(rng, static_cast<std::uint64_t>(buffer.size()));
+  for (int j = 0; j < b; ++j) {
+    const std::int64_t i = indices_[j];
+    obs_.col(j) = buffer.obs().col(i);
+    act_.col(j) = buffer.actions().col(i);
+    next_obs_.col(j) = buffer.next_obs().col(i);
+    rew_(j) = buffer.rewards()(i);
+    done_(j) = buffer.terminated()(i);
+  }
+  for (int j = 0; j < b; ++j)
+    for (int i = 0; i < act_dim_; ++i) noise_(i, j) = static_cast<float>(rng.normal());
+  for (int j = 0; j < b; ++j)
+    for (int i = 0; i < act_dim_; ++i) next_noise_(i, j) = static_cast<float>(rng.normal());
+}
+
+// Critic k's share of the current phase. with_params selects, in the actor phase, the backward
+// pass (input gradient) instead of the forward pass.
+void SacAgent::critic_pass(int k, bool with_params) {
+  nn::Mlp<float>& q = k == 0 ? q1_ : q2_;
+  const float inv_b = 1.0f / static_cast<float>(config_.batch_size);
+  switch (phase_) {
+    case Phase::target: {
+      auto& batch = q_target_batch_[k];
+      batch.input().topRows(obs_dim_) = next_obs_;
+      batch.input().bottomRows(act_dim_) = next_dist_.action();
+      nn::forward(k == 0 ? q1_target_ : q2_target_, batch);
+      break;
+    }
+    case Phase::critic: {
+      auto& batch = q_batch_[k];
+      batch.input().topRows(obs_dim_) = obs_;
+      batch.input().bottomRows(act_dim_) = act_;
+      nn::forward(q, batch);
+      batch.output_grad() = (batch.output().row(0) - target_.transpose()) * inv_b;
+      std::fill(q_grad_[k].begin(), q_grad_[k].end(), 0.0f);
+      nn::backward(q, batch, q_grad_[k].data());
+      (k == 0 ? q1_opt_ : q2_opt_).step(q.params(), q_grad_[k]);
+      break;
+    }
+    case Phase::actor: {
+      auto& batch = q_batch_[k];
+      if (!with_params) {
+        batch.input().topRows(obs_dim_) = obs_;
+        batch.input().bottomRows(act_dim_) = dist_.action();
+        nn::forward(q, batch);
+      } else {
+        nn::backward<float>(q, batch, nullptr, obs_dim_, obs_dim_ + act_dim_);
+      }
+      break;
+    }
+  }
+}
+
+SacLosses SacAgent::update(const ReplayBuffer& buffer, Rng& rng) {
+  DSRL_CHECK_ARG(buffer.size() > 0, "SacAgent::update: the replay buffer is empty");
+  DSRL_CHECK_ARG(buffer.obs_dim() == obs_dim_ && buffer.act_dim() == act_dim_,
+                 "SacAgent::update: buffer dimensions {}/{} differ from the agent's {}/{}",
+                 buffer.obs_dim(), buffer.act_dim(), obs_dim_, act_dim_);
+  const int b = config_.batch_size;
+  const float inv_b = 1.0f / static_cast<float>(b);
+  auto both = [this](Phase phase, bool flag) {
+    phase_ = phase;
+    if (parallel_ != nullptr) {
+      parallel_->run(flag);
+    } else {
+      critic_pass(0, flag);
+      critic_pass(1, flag);
+    }
+  };
+  SacLosses losses;
+  gather(buffer, rng);
+
+  actor_batch_.input() = obs_;
+  nn::forward(actor_, actor_batch_);
+  dist_.sample(actor_batch_.output(), noise_);
+  const Eigen::VectorXf& log_prob = dist_.log_prob();
+
+  // alpha is read before its own step, as SB3 does.
+  const float alpha = std::exp(log_alpha_);
+  const float mean_entropy_gap = log_prob.mean() + target_entropy_;
+  losses.ent_coef = alpha;
+  losses.ent_coef_loss = -static_cast<double>(log_alpha_) * mean_entropy_gap;
+  if (config_.learn_ent_coef) {
+    const float grad = -mean_entropy_gap;
+    alpha_opt_.step(std::span<float>(&log_alpha_, 1), std::span<const float>(&grad, 1));
+  }
+
+  // Targets, once per update.
+  actor_next_batch_.input() = next_obs_;
+  nn::forward(actor_, actor_next_batch_);
+  next_dist_.sample(actor_next_batch_.output(), next_noise_);
+  both(Phase::target, false);
+  const float gamma = static_cast<float>(config_.gamma);
+  target_ = rew_.array() + gamma * (1.0f - done_.array()) *
+                               (q_target_batch_[0].output().row(0).transpose().array().min(
+                                    q_target_batch_[1].output().row(0).transpose().array()) -
+                                alpha * next_dist_.log_prob().array());
+
+  both(Phase::critic, true);
+  {
+    const double mse1 = (q_batch_[0].output().row(0).transpose() - target_).squaredNorm() * inv_b;
+    const double mse2 = (q_batch_[1].output().row(0).transpose() - target_).squaredNorm() * inv_b;
+    losses.critic_loss = 0.5 * (mse1 + mse2);
+  }
+
+  // Actor: min over the updated critics; the gradient flows into the smaller one only.
+  both(Phase::actor, false);
+  double actor_loss = 0.0;
+  auto& g1 = q_batch_[0].output_grad();
+  auto& g2 = q_batch_[1].output_grad();
+  for (int j = 0; j < b; ++j) {
+    const float v1 = q_batch_[0].output()(0, j), v2 = q_batch_[1].output()(0, j);
+    const bool first = v1 <= v2;
+    g1(0, j) = first ? -inv_b : 0.0f;
+    g2(0, j) = first ? 0.0f : -inv_b;
+    actor_loss += alpha * log_prob(j) - (first ? v1 : v2);
+  }
+  losses.actor_loss = actor_loss / b;
+  both(Phase::actor, true);
+  d_action_ =
+      q_batch_[0].input_grad().bottomRows(act_dim_) + q_batch_[1].input_grad().bottomRows(act_dim_);
+  d_log_prob_.setConstant(alpha * inv_b);
+  dist_.backward(&d_action_, d_log_prob_, actor_batch_.output_grad());
+  std::fill(actor_grad_.begin(), actor_grad_.end(), 0.0f);
+  nn::backward(actor_, actor_batch_, actor_grad_.data());
+  actor_opt_.step(actor_.params(), actor_grad_);
+
+  const float tau = static_cast<float>(config_.tau);
+  nn::polyak_update<float>(q1_target_.params(), q1_.params(), tau);
+  nn::polyak_update<float>(q2_target_.params(), q2_.params(), tau);
+  ++updates_;
+  return losses;
+}
+
+double SacAgent::update_flops() const {
+  const double b = config_.batch_size;
+  const double fa = actor_.forward_flops(config_.batch_size);
+  const double fq = q1_.forward_flops(config_.batch_size);
+  const double fa1 = 2.0 * b * actor_.sizes()[0] * actor_.sizes()[1];
+  const double fq1 = 2.0 * b * q1_.sizes()[0] * q1_.sizes()[1];
+  const double action_rows = 2.0 * b * act_dim_ * q1_.sizes()[1];
+  double flops = 2 * fa;                         // actor on o and o'
+  flops += 2 * fq;                               // target critics
+  flops += 2 * (fq + fq + (fq - fq1));           // critic forward, dW, dX above layer 0
+  flops += 2 * (fq + (fq - fq1) + action_rows);  // critics on (o, a_pi), dQ/da
+  flops += fa + (fa - fa1);                      // actor dW and dX above layer 0
+  return flops;
+}
+
+}  // namespace dsrl::agent
