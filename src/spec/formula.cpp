@@ -468,13 +468,20 @@ ExprProgram::ExprProgram(const Expr& expr) {
 
 void ExprProgram::emit(const Expr& expr, int height) {
   // `height` is the stack height before this sub-expression runs; it leaves one value more.
+  const auto ops = expr.operands();
+  // Squares are the common case (distances); x * x is exact where pow(x, 2) may call libm.
+  if (expr.kind() == ExprKind::Pow && ops[1].kind() == ExprKind::Number && ops[1].value() == 2.0) {
+    emit(ops[0], height);
+    code_.push_back({ExprKind::Pow, 0.0, -1, true});
+    return;
+  }
   int h = height;
-  for (const Expr& operand : expr.operands()) {
+  for (const Expr& operand : ops) {
     emit(operand, h);
     ++h;
   }
   code_.push_back({expr.kind(), expr.kind() == ExprKind::Number ? expr.value() : 0.0,
-                   expr.kind() == ExprKind::Signal ? expr.signal_index() : -1});
+                   expr.kind() == ExprKind::Signal ? expr.signal_index() : -1, false});
   max_height_ = std::max(max_height_, height + 1);
 }
 
@@ -496,6 +503,10 @@ double ExprProgram::evaluate(std::span<const double> sample) {
         stack[top - 1] = apply_unary(op.kind, stack[top - 1]);
         break;
       default:
+        if (op.square) {
+          stack[top - 1] *= stack[top - 1];
+          break;
+        }
         stack[top - 2] = apply_binary(op.kind, stack[top - 2], stack[top - 1]);
         --top;
         break;

@@ -27,7 +27,7 @@ struct OnlineMonitor::Impl {
     int lo = INT_MAX;
     int hi = -1;
     int values = 0;    // offset into `values`: entry t at values + (t - lo)
-    int aux = 0;       // Until over non-temporal operands: running min of the left operand
+    int aux = 0;       // second per-time array: see step()
     int child_begin = 0;
     int child_count = 0;
     bool simple = false;  // every operand has horizon 0: its past values never change
@@ -117,8 +117,13 @@ struct OnlineMonitor::Impl {
         cells += entries;
       }
       if ((node.kind == FormulaKind::Eventually || node.kind == FormulaKind::Always) && !node.simple) {
+        node.aux = static_cast<int>(std::min<long long>(cells, INT_MAX));
+        cells += entries;
+        // The swept part of a window holds only the operand's open entries: at most its horizon.
+        const int operand_horizon = child(node, 0).horizon;
         node.deque = static_cast<int>(std::min<long long>(deque_cells, INT_MAX));
-        node.deque_size = static_cast<int>(std::min<long long>(node.b - node.a + 1, capacity));
+        node.deque_size = static_cast<int>(
+            std::min<long long>({static_cast<long long>(node.b) - node.a + 1, operand_horizon, capacity}));
         deque_cells += node.deque_size;
       }
     }
@@ -197,14 +202,23 @@ struct OnlineMonitor::Impl {
               if (t + node.a <= m) v[t] = eventually ? nan_max(v[t], x[m]) : nan_min(v[t], x[m]);
             }
           } else {
-            // The operand's open values changed too: sweep the open entries' windows.
+            // Operand entries up to m - h are final: each open entry folds in the one that became
+            // final now (acc), and only the operand's h still-open entries are swept.
+            const int h = c.horizon;
+            const View acc{values.data() + node.aux, node.lo};
+            const int final_now = m - h;
             detail::SlidingExtremum window(
                 std::span<int>(deque_storage.data() + node.deque, static_cast<std::size_t>(node.deque_size)),
                 eventually);
-            window.clear(d0 + node.a);
+            window.clear(std::max(d0 + node.a, final_now + 1));
             for (int t = d0; t <= d1; ++t) {
-              const int hi = static_cast<int>(std::min<long long>(static_cast<long long>(t) + node.b, m));
-              v[t] = window.query(entries(c), c.lo, t + node.a, hi);
+              if (t == m) acc[t] = eventually ? -kInf : kInf;
+              const long long hi = std::min<long long>(static_cast<long long>(t) + node.b, m);
+              if (final_now >= t + node.a && final_now <= hi)
+                acc[t] = eventually ? nan_max(acc[t], x[final_now]) : nan_min(acc[t], x[final_now]);
+              const int open_lo = std::max(t + node.a, final_now + 1);
+              const double open = window.query(entries(c), c.lo, open_lo, static_cast<int>(hi));
+              v[t] = eventually ? nan_max(acc[t], open) : nan_min(acc[t], open);
             }
           }
           break;

@@ -110,6 +110,7 @@ class ExprProgram {
     ExprKind kind;
     double value;
     int signal;
+    bool square;  // Pow by the constant 2, computed as x * x
   };
   void emit(const Expr& expr, int height);
   std::vector<Op> code_;

@@ -5,11 +5,17 @@
 //
 // Cost. Everything is allocated by the constructor; reset() and update() never allocate. Once
 // the prefix reaches the formula's horizon its value is final and update() only counts. Before
-// that, each node works on the times its parent needs: a temporal operator whose operand has no
-// temporal operator costs O(1) per step when nothing temporal is above it (e.g. the reward's
-// F[1,T](..) & G[1,T](..)) and O(min(b, window of its parent)) when nested inside one; an F/G
-// over a temporal operand sweeps its window with a monotone deque (O(b) per step), a U over a
-// temporal operand rescans (O(b) per time it is needed). See docs/STL.md.
+// that, each node updates only its "open" entries: the times its parents need whose window still
+// reaches the end of the prefix. Per step, with h the operand's horizon:
+//  - F/G over an operand without temporal operators (h = 0): O(1) per open entry, by folding the
+//    new operand value into a running extremum. At the top level (no temporal operator above) a
+//    node has one entry, so the reward's F[1,T](..) & G[1,T](..) costs O(1) per step for any T.
+//  - F/G over a temporal operand: O(1) per open entry for the operand values that are final plus
+//    a monotone-deque sweep over the operand's h open values: O(entries + h).
+//  - U over non-temporal operands: O(1) per open entry; over temporal ones a rescan of the window,
+//    O(b) per open entry.
+// Open entries of a node nested under temporal operators number at most min(its horizon + 1,
+// the span of times its parents need); see docs/STL.md.
 
 #include <cstdint>
 #include <memory>
