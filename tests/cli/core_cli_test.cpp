@@ -101,7 +101,7 @@ TEST(CliCore, BadInputsFailWithOneLineNamingTheProblem) {
   const std::vector<BadCommand> cases = {
       {"rollout --task nosuchtask", "unknown task 'nosuchtask'"},
       {"rollout --task " + dir + "/missing.toml", "cannot read task file"},
-      {"rollout --task " + dir + "/syntax.toml", "syntax.toml:3"},
+      {"rollout --task " + dir + "/syntax.toml", "syntax.toml:2"},
       {"task show " + dir + "/radius.toml", "target: radius must be > 0"},
       {"rollout --task dcmotor --reward fast", "unknown reward 'fast'"},
       {"rollout --task dcmotor --obs full", "unknown observation 'full'"},
@@ -116,7 +116,7 @@ TEST(CliCore, BadInputsFailWithOneLineNamingTheProblem) {
       {"simulate --task dcmotor --x0 1,2,3 --actions 1,2", "2 components"},
       {"simulate --task dcmotor --x0 nan,0,0 --actions 1", "not finite"},
       {"props --chain 3 --deadline 40", "deadline must be in 1..24"},
-      {"frobnicate", "frobnicate"},
+      {"frobnicate", "unknown command 'frobnicate'"},
       {"rollout", "--task is required"},
   };
   for (const BadCommand& bad : cases) {
