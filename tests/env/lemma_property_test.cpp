@@ -6,6 +6,9 @@
 
 #include <gtest/gtest.h>
 
+#include <fmt/format.h>
+
+#include <cctype>
 #include <cmath>
 
 #include "dsrl/env/env.h"
@@ -91,7 +94,14 @@ INSTANTIATE_TEST_SUITE_P(Tasks, LemmaProperty,
                          ::testing::Values(Case{"dcmotor", 15}, Case{"dcmotor", 20}, Case{"dcmotor", 30},
                                            Case{"attitude-reach", 15}, Case{"attitude-reach", 30},
                                            Case{"attitude", 20}, Case{"chain:4", 5}, Case{"chain:4", 9},
-                                           Case{"dcmotor-discrete", 100}));
+                                           Case{"dcmotor-discrete", 100}),
+                         [](const ::testing::TestParamInfo<Case>& info) {
+                           std::string name = fmt::format("{}_T{}", info.param.task, info.param.deadline);
+                           for (char& c : name) {
+                             if (!std::isalnum(static_cast<unsigned char>(c))) c = '_';
+                           }
+                           return name;
+                         });
 
 // First reach exactly at T: replay a trajectory whose first reach is at step k with deadline k.
 TEST(LemmaProperty, FirstReachExactlyAtTheDeadline) {
