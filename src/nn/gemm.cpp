@@ -64,6 +64,29 @@ void gemm(Op op_a, Op op_b, Eigen::Index m, Eigen::Index n, Eigen::Index k, T al
           Eigen::Index lda, const T* b, Eigen::Index ldb, T* c, Eigen::Index ldc,
           GemmScratch<T>& scratch) {
   if (m == 0 || n == 0 || k == 0) return;
+  if (m < 16) {
+    // A few output rows (a critic's value, a policy head): one matrix-vector product per row beats
+    // packing both operands for a blocked GEMM.
+    using Mat = Eigen::Matrix<T, Eigen::Dynamic, Eigen::Dynamic>;
+    using ConstMap = Eigen::Map<const Mat, 0, Eigen::OuterStride<>>;
+    const ConstMap am(a, op_a == Op::none ? m : k, op_a == Op::none ? k : m,
+                      Eigen::OuterStride<>(lda));
+    const ConstMap bm(b, op_b == Op::none ? k : n, op_b == Op::none ? n : k,
+                      Eigen::OuterStride<>(ldb));
+    Eigen::Map<Mat, 0, Eigen::OuterStride<>> cm(c, m, n, Eigen::OuterStride<>(ldc));
+    for (Eigen::Index i = 0; i < m; ++i) {
+      if (op_a == Op::none && op_b == Op::none) {
+        cm.row(i).noalias() += alpha * am.row(i) * bm;
+      } else if (op_a == Op::none) {
+        cm.row(i).noalias() += alpha * am.row(i) * bm.transpose();
+      } else if (op_b == Op::none) {
+        cm.row(i).noalias() += alpha * am.col(i).transpose() * bm;
+      } else {
+        cm.row(i).noalias() += alpha * am.col(i).transpose() * bm.transpose();
+      }
+    }
+    return;
+  }
   constexpr int C = Eigen::ColMajor, R = Eigen::RowMajor;
   if (op_a == Op::none && op_b == Op::none) {
     run<T, C, C>(m, n, k, alpha, a, lda, b, ldb, c, ldc, scratch);

@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "dsrl/nn/check.h"
+#include "nn/fused_gemm_internal.h"
 
 namespace dsrl::nn {
 
@@ -54,6 +55,7 @@ MlpBatch<T>::MlpBatch(const Mlp<T>& net, int batch) : batch_(batch) {
   for (int size : s) act_.push_back(Matrix::Zero(size, batch));
   for (std::size_t l = 1; l < s.size(); ++l) delta_.push_back(Matrix::Zero(s[l], batch));
   input_grad_ = Matrix::Zero(s.front(), batch);
+  for (std::size_t l = 0; l + 1 < s.size(); ++l) wt_.push_back(Matrix::Zero(s[l], s[l + 1]));
   for (std::size_t l = 0; l + 1 < s.size(); ++l) {
     scratch_.reserve(s[l + 1], batch, s[l]);  // forward
     scratch_.reserve(s[l + 1], s[l], batch);  // weight gradient
@@ -71,6 +73,13 @@ void check_shapes(const Mlp<T>& net, const MlpBatch<T>& batch, const char* who) 
 }
 }  // namespace
 
+// The packing-free kernel wins at these sizes when the output has at least one full vector of
+// rows; thinner products (a critic's 1-row output layer) go to Eigen, whose GEMV suits them.
+template <class T>
+bool use_fused(Eigen::Index rows) {
+  return std::is_same_v<T, float> && rows >= 16 && detail::have_fused_gemm();
+}
+
 template <class T>
 void forward(const Mlp<T>& net, MlpBatch<T>& batch) {
   check_shapes(net, batch, "nn::forward");
@@ -81,12 +90,24 @@ void forward(const Mlp<T>& net, MlpBatch<T>& batch) {
     DSRL_CHECK_ARG(batch.act_[l + 1].rows() == out,
                    "nn::forward: the batch buffers were made for another network");
     auto& y = batch.act_[l + 1];
+    const bool hidden = l + 1 < layers;
+    const T* w = net.params().data() + net.weight_offset(l);
+    if (use_fused<T>(out)) {
+      const bool relu = hidden && net.activation() == Activation::relu;
+      detail::fused_gemm(out, n, in, reinterpret_cast<const float*>(w), out,
+                         reinterpret_cast<const float*>(batch.act_[l].data()), false, in,
+                         reinterpret_cast<float*>(y.data()), out, false,
+                         reinterpret_cast<const float*>(net.bias(l).data()),
+                         relu ? detail::Epilogue::relu : detail::Epilogue::none, nullptr);
+      if (hidden && !relu) y = y.array().tanh();
+      continue;
+    }
     // Bias first, then accumulate W * X onto it: the GEMM reads C anyway, so the bias costs
     // nothing.
     y.colwise() = net.bias(l);
-    gemm<T>(Op::none, Op::none, out, n, in, T(1), net.params().data() + net.weight_offset(l), out,
-            batch.act_[l].data(), in, y.data(), out, batch.scratch_);
-    if (l + 1 < layers) {
+    gemm<T>(Op::none, Op::none, out, n, in, T(1), w, out, batch.act_[l].data(), in, y.data(), out,
+            batch.scratch_);
+    if (hidden) {
       if (net.activation() == Activation::relu) {
         y = y.cwiseMax(T(0));
       } else {
@@ -112,24 +133,50 @@ void backward(const Mlp<T>& net, MlpBatch<T>& batch, T* param_grad, int input_be
     const auto& d = batch.delta_[l];
     const auto& x = batch.act_[l];
     if (param_grad != nullptr) {
-      gemm<T>(Op::none, Op::transpose, out, in, n, T(1), d.data(), out, x.data(), in,
-              param_grad + net.weight_offset(l), out, batch.scratch_);
+      T* gw = param_grad + net.weight_offset(l);
+      if (use_fused<T>(out)) {
+        detail::fused_gemm(out, in, n, reinterpret_cast<const float*>(d.data()), out,
+                           reinterpret_cast<const float*>(x.data()), true, in,
+                           reinterpret_cast<float*>(gw), out, true, nullptr, detail::Epilogue::none,
+                           nullptr);
+      } else {
+        gemm<T>(Op::none, Op::transpose, out, in, n, T(1), d.data(), out, x.data(), in, gw, out,
+                batch.scratch_);
+      }
       Eigen::Map<Eigen::Matrix<T, Eigen::Dynamic, 1>> gb(param_grad + net.bias_offset(l), out);
       for (Eigen::Index j = 0; j < n; ++j) gb += d.col(j);
     }
-    if (l > 0) {
-      auto& dx = batch.delta_[l - 1];
-      dx.setZero();
+    const bool to_hidden = l > 0;
+    if (!to_hidden && !want_input) continue;
+    const Eigen::Index row0 = to_hidden ? 0 : input_begin;
+    const Eigen::Index rows = to_hidden ? in : input_end - input_begin;
+    T* dx = to_hidden ? batch.delta_[l - 1].data() : batch.input_grad_.data();
+    if (use_fused<T>(rows)) {
+      // dX = W^T * delta with W^T made column-major once, so the kernel reads it in place.
+      auto& wt = batch.wt_[l];
+      wt.noalias() = net.weight(l).transpose();
+      detail::Epilogue e = detail::Epilogue::none;
+      if (to_hidden)
+        e = net.activation() == Activation::relu ? detail::Epilogue::relu_grad
+                                                 : detail::Epilogue::tanh_grad;
+      detail::fused_gemm(rows, n, out, reinterpret_cast<const float*>(wt.data() + row0), in,
+                         reinterpret_cast<const float*>(d.data()), false, out,
+                         reinterpret_cast<float*>(dx + row0), in, false, nullptr, e,
+                         reinterpret_cast<const float*>(x.data() + row0));
+      continue;
+    }
+    if (to_hidden) {
+      auto& dxm = batch.delta_[l - 1];
+      dxm.setZero();
       gemm<T>(Op::transpose, Op::none, in, n, out, T(1), params + net.weight_offset(l), out,
-              d.data(), out, dx.data(), in, batch.scratch_);
+              d.data(), out, dxm.data(), in, batch.scratch_);
       // x is the post-activation output of layer l - 1, from which both derivatives follow.
       if (net.activation() == Activation::relu) {
-        dx = (x.array() > T(0)).select(dx, T(0));
+        dxm = (x.array() > T(0)).select(dxm, T(0));
       } else {
-        dx.array() *= T(1) - x.array().square();
+        dxm.array() *= T(1) - x.array().square();
       }
-    } else if (want_input) {
-      const Eigen::Index rows = input_end - input_begin;
+    } else {
       batch.input_grad_.middleRows(input_begin, rows).setZero();
       gemm<T>(Op::transpose, Op::none, rows, n, out, T(1),
               params + net.weight_offset(0) + Eigen::Index(input_begin) * out, out, d.data(), out,

@@ -276,7 +276,8 @@ TEST(TrainSac, RejectsDiscreteActionsAndBadOptions) {
 }
 
 // Short learning check: Pendulum at RLtools' network and batch sizes with a larger learning rate,
-// 4000 steps (measured -153, -181, -179 on seeds 0-2), against about -1200 for the random policy.
+// 5000 steps (measured about -147 on seeds 0-4; at 4000 steps one seed in five is still at -470),
+// against about -1200 for the random policy.
 TEST(TrainSac, LearnsPendulumQuickly) {
   const env::Env env = pendulum();
   SacConfig c;
@@ -286,8 +287,8 @@ TEST(TrainSac, LearnsPendulumQuickly) {
   double total = 0;
   for (std::uint64_t seed : {0, 1, 2}) {
     TrainOptions o;
-    o.steps = 4000;
-    o.eval_every = 4000;
+    o.steps = 5000;
+    o.eval_every = 5000;
     o.eval_points = 5;
     o.seed = seed;
     o.progress_line = 0;
@@ -295,7 +296,7 @@ TEST(TrainSac, LearnsPendulumQuickly) {
     EXPECT_GT(r.final_eval_return, -400) << "seed " << seed;
     total += r.final_eval_return;
   }
-  EXPECT_GT(total / 3, -300);
+  EXPECT_GT(total / 3, -250);
 }
 
 }  // namespace

@@ -169,6 +169,38 @@ TEST(Mlp, FloatAgreesWithDouble) {
   backward(net, batch, g.data(), 0, 17);
   backward(netd, batchd, gd.data(), 0, 17);
   for (std::size_t i = 0; i < g.size(); ++i) ASSERT_NEAR(g[i], gd[i], 2e-4 * (1 + std::abs(gd[i])));
+  EXPECT_LT((batch.input_grad().cast<double>() - batchd.input_grad()).cwiseAbs().maxCoeff(), 1e-4);
+}
+
+// The float path runs a packing-free AVX-512 kernel with fused epilogues where it can; check it on
+// odd sizes (row tails, column tails) against double, for both activations and a row subset.
+TEST(Mlp, FloatKernelOddSizesAgreeWithDouble) {
+  for (Activation act : {Activation::relu, Activation::tanh}) {
+    Rng rng(8);
+    Mlp<float> net(37, {70, 19}, 21, act);
+    net.init_default(rng);
+    const Mlp<double> netd = net.cast<double>();
+    MlpBatch<float> batch(net, 13);
+    MlpBatch<double> batchd(netd, 13);
+    batchd.input() = random_matrix(rng, 37, 13);
+    batch.input() = batchd.input().cast<float>();
+    forward(net, batch);
+    forward(netd, batchd);
+    EXPECT_LT((batch.output().cast<double>() - batchd.output()).cwiseAbs().maxCoeff(), 1e-4);
+    batchd.output_grad() = random_matrix(rng, 21, 13);
+    batch.output_grad() = batchd.output_grad().cast<float>();
+    std::vector<float> g(net.num_params(), 0.5f);
+    std::vector<double> gd(net.num_params(), 0.5);
+    backward(net, batch, g.data(), 3, 36);
+    backward(netd, batchd, gd.data(), 3, 36);
+    for (std::size_t i = 0; i < g.size(); ++i)
+      ASSERT_NEAR(g[i], gd[i], 2e-4 * (1 + std::abs(gd[i]))) << i;
+    EXPECT_LT((batch.input_grad().middleRows(3, 33).cast<double>() -
+               batchd.input_grad().middleRows(3, 33))
+                  .cwiseAbs()
+                  .maxCoeff(),
+              1e-4);
+  }
 }
 
 // Loss = sum(c .* action) + sum(w .* log_prob) as a function of the head, noise fixed.
