@@ -189,6 +189,10 @@ SacAgent::SacAgent(int obs_dim, int act_dim, const SacConfig& config, Rng& rng)
   q_grad_[1].assign(q2_.num_params(), 0.0f);
   indices_.assign(b, 0);
   act_noise_.setZero(act_dim, 1);
+  const Eigen::Index pairs = (Eigen::Index(act_dim) * b + 1) / 2;
+  u1_.setZero(pairs);
+  u2_.setZero(pairs);
+  radius_.setZero(pairs);
   if (config.threads == 2) parallel_ = new Parallel(this);
 }
 
@@ -213,22 +217,42 @@ void SacAgent::act(const Eigen::Ref<const Eigen::VectorXf>& obs, bool determinis
   action = act_dist_.action().col(0);
 }
 
+// Standard normals into out (column-major order) by Box-Muller in float, vectorised by Eigen: two
+// 24-bit uniforms from each 64-bit draw. Float precision is ample for exploration noise, and the
+// stream is a fixed function of rng's, so runs stay reproducible.
+void SacAgent::fill_normal(Rng& rng, Matrix& out) {
+  const Eigen::Index n = out.size(), pairs = (n + 1) / 2;
+  for (Eigen::Index i = 0; i < pairs; ++i) {
+    const std::uint64_t bits = rng();
+    u1_(i) = static_cast<float>((bits >> 40) + 1) * 0x1.0p-24f;  // (0, 1]: log is finite
+    u2_(i) = static_cast<float>((bits >> 16) & 0xFFFFFF) * 0x1.0p-24f;
+  }
+  auto u1 = u1_.head(pairs), u2 = u2_.head(pairs);
+  radius_.head(pairs) = (-2.0f * u1.log()).sqrt();
+  u2 *= 6.28318530717958647692f;
+  Eigen::Map<Eigen::ArrayXf> flat(out.data(), n);
+  const Eigen::Index half = n / 2;
+  flat.head(half) = radius_.head(half) * u2.head(half).cos();
+  flat.tail(n - half) = radius_.head(n - half) * u2.head(n - half).sin();
+}
+
 void SacAgent::gather(const ReplayBuffer& buffer, Rng& rng) {
   const int b = config_.batch_size;
   for (int j = 0; j < b; ++j)
     indices_[j] = uniform_index(rng, static_cast<std::uint64_t>(buffer.size()));
+  const float* obs = buffer.obs().data();
+  const float* act = buffer.actions().data();
+  const float* next = buffer.next_obs().data();
   for (int j = 0; j < b; ++j) {
     const std::int64_t i = indices_[j];
-    obs_.col(j) = buffer.obs().col(i);
-    act_.col(j) = buffer.actions().col(i);
-    next_obs_.col(j) = buffer.next_obs().col(i);
+    std::copy_n(obs + i * obs_dim_, obs_dim_, obs_.data() + std::int64_t(j) * obs_dim_);
+    std::copy_n(act + i * act_dim_, act_dim_, act_.data() + std::int64_t(j) * act_dim_);
+    std::copy_n(next + i * obs_dim_, obs_dim_, next_obs_.data() + std::int64_t(j) * obs_dim_);
     rew_(j) = buffer.rewards()(i);
     done_(j) = buffer.terminated()(i);
   }
-  for (int j = 0; j < b; ++j)
-    for (int i = 0; i < act_dim_; ++i) noise_(i, j) = static_cast<float>(rng.normal());
-  for (int j = 0; j < b; ++j)
-    for (int i = 0; i < act_dim_; ++i) next_noise_(i, j) = static_cast<float>(rng.normal());
+  fill_normal(rng, noise_);
+  fill_normal(rng, next_noise_);
 }
 
 // Critic k's share of the current phase. with_params selects, in the actor phase, the backward

@@ -136,6 +136,7 @@ class SacAgent {
  private:
   struct Parallel;
   void gather(const ReplayBuffer& buffer, Rng& rng);
+  void fill_normal(Rng& rng, Matrix& out);
   void critic_pass(int k, bool with_params);
 
   int obs_dim_, act_dim_;
@@ -154,6 +155,7 @@ class SacAgent {
   nn::SquashedGaussian<float> dist_, next_dist_;
   std::vector<float> actor_grad_, q_grad_[2];
   std::vector<std::int64_t> indices_;
+  Eigen::ArrayXf u1_, u2_, radius_;  // Box-Muller scratch
   // Acting (one column).
   nn::MlpBatch<float> act_batch_;
   nn::SquashedGaussian<float> act_dist_;
