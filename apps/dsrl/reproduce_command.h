@@ -9,7 +9,10 @@ namespace dsrl::cli {
 
 /// Returns the `reproduce` subcommand of `app`, creating it on first use.
 inline CLI::App* reproduce_command(CLI::App& app) {
-  if (CLI::App* existing = app.get_subcommand_no_throw("reproduce")) return existing;
+  // CLI11 2.1 (Debian's) has no get_subcommand_no_throw; a filtered search does the same.
+  const auto found =
+      app.get_subcommands([](CLI::App* sub) { return sub->get_name() == "reproduce"; });
+  if (!found.empty()) return found.front();
   CLI::App* reproduce =
       app.add_subcommand("reproduce", "Reproduce the paper's experiments (tables, PAC checks)");
   reproduce->require_subcommand(1);
