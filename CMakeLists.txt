@@ -24,7 +24,8 @@ find_package(muparser REQUIRED)
 find_package(Threads REQUIRED)
 
 add_library(dsrl_options INTERFACE)
-target_compile_options(dsrl_options INTERFACE -Wall -Wextra -Wpedantic)
+# -Wno-maybe-uninitialized: GCC 12 reports false positives inside Eigen's AVX kernels.
+target_compile_options(dsrl_options INTERFACE -Wall -Wextra -Wpedantic -Wno-maybe-uninitialized)
 if(DSRL_NATIVE)
   target_compile_options(dsrl_options INTERFACE -march=native)
 endif()

@@ -8,6 +8,13 @@
 
 namespace dsrl {
 
+Vector make_vector(std::initializer_list<double> values) {
+  Vector x(static_cast<Eigen::Index>(values.size()));
+  Eigen::Index i = 0;
+  for (double value : values) x[i++] = value;
+  return x;
+}
+
 Box::Box(Vector low, Vector high, std::string_view what) : low_(std::move(low)), high_(std::move(high)) {
   require(low_.size() > 0, fmt::format("{}: dimension must be at least 1", what));
   require(low_.size() == high_.size(),

@@ -16,12 +16,7 @@ namespace {
 
 using std::numbers::pi;
 
-Vector v(std::initializer_list<double> values) {
-  Vector x(static_cast<Eigen::Index>(values.size()));
-  int i = 0;
-  for (double value : values) x[i++] = value;
-  return x;
-}
+Vector v(std::initializer_list<double> values) { return make_vector(values); }
 
 // DC motor position (J=0.01, b=0.1, K=0.01, R=1, L=0.5), state (theta, omega, current), input voltage.
 std::unique_ptr<plant::Plant> dc_motor(double dt) {

@@ -9,12 +9,7 @@
 namespace dsrl {
 namespace {
 
-Vector v(std::initializer_list<double> values) {
-  Vector x(static_cast<Eigen::Index>(values.size()));
-  int i = 0;
-  for (double value : values) x[i++] = value;
-  return x;
-}
+Vector v(std::initializer_list<double> values) { return make_vector(values); }
 
 TEST(Box, RejectsEmptyMismatchedAndNonFinite) {
   EXPECT_THROW(Box(v({0, 1}), v({1})), InvalidArgument);

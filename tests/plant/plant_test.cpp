@@ -10,12 +10,7 @@
 namespace dsrl::plant {
 namespace {
 
-Vector v(std::initializer_list<double> values) {
-  Vector x(static_cast<Eigen::Index>(values.size()));
-  int i = 0;
-  for (double value : values) x[i++] = value;
-  return x;
-}
+Vector v(std::initializer_list<double> values) { return make_vector(values); }
 
 Matrix dc_motor_A() {
   Matrix A(3, 3);

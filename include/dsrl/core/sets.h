@@ -3,6 +3,7 @@
 // Both are immutable values checked on construction.
 
 #include <Eigen/Core>
+#include <initializer_list>
 #include <string>
 #include <string_view>
 
@@ -12,6 +13,9 @@ namespace dsrl {
 
 using Vector = Eigen::VectorXd;
 using Matrix = Eigen::MatrixXd;
+
+/// A vector from its entries: make_vector({1.0, 2.0}).
+Vector make_vector(std::initializer_list<double> values);
 
 /// An axis-aligned box {x : low <= x <= high}. low == high in a coordinate is allowed (a point).
 class Box {
