@@ -4,11 +4,13 @@
 
 #include <chrono>
 #include <cstdint>
+#include <fstream>
 #include <string>
 
 #include "command.h"
 #include "dsrl/core/error.h"
 #include "dsrl/eval/optimal.h"
+#include "dsrl/eval/run.h"
 #include "dsrl/task/registry.h"
 
 namespace dsrl::cli {
@@ -92,7 +94,73 @@ void add_optimal(CLI::App& app) {
   cmd->callback([options]() { run_optimal(*options); });
 }
 
-void add_commands(CLI::App& app) { add_optimal(app); }
+struct EvalOptions {
+  std::string run;
+  int points = 1000;
+  std::uint64_t seed = 0;
+  int threads = 1;
+  std::string interval = "wilson";
+  bool json = false;
+};
+
+void run_eval(const EvalOptions& o) {
+  eval::EvaluationConfig config;
+  config.points = o.points;
+  config.seed = o.seed;
+  config.threads = o.threads;
+  config.interval = eval::parse_interval_method(o.interval);
+  const auto start = std::chrono::steady_clock::now();
+  const eval::RunEvaluation e = eval::evaluate_run(o.run, config);
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  nlohmann::json j = eval::to_json(e.result, config);
+  j["run"] = o.run;
+  j["task"] = e.run.task;
+  j["reward"] = e.run.reward;
+  j["obs"] = e.run.observation;
+  j["step"] = e.run.step;
+  // The run directory keeps its latest evaluation (DESIGN.md §6).
+  {
+    std::ofstream out(o.run + "/eval.json", std::ios::trunc);
+    if (!out) throw Error(fmt::format("{}/eval.json: cannot write", o.run));
+    out << j.dump(2) << '\n';
+  }
+  j["seconds"] = seconds;
+  if (o.json) {
+    print_json(j);
+    return;
+  }
+  const auto& r = e.result;
+  fmt::print("{} ({} on {}, T={}, step {}): deadline-safe {:.3f} [{:.3f}, {:.3f}] on {} points; "
+             "reached {:.3f}, collided {:.3f}, missed {:.3f}, failed {:.3f}",
+             o.run, e.run.reward, e.run.task, r.deadline, e.run.step, r.ds_rate, r.ci.lo, r.ci.hi,
+             r.points, r.reach_rate, r.collision_rate, r.miss_rate, r.failure_rate);
+  if (r.mean_reach_step) fmt::print("; mean reach step {:.2f}", *r.mean_reach_step);
+  fmt::print("\n");
+}
+
+void add_eval(CLI::App& app) {
+  auto options = std::make_shared<EvalOptions>();
+  CLI::App* cmd = app.add_subcommand(
+      "eval", "Deadline-safe rate of a trained run's deterministic policy, with its interval");
+  cmd->add_option("--run", options->run, "Run directory (with policy.dsrl)")->required();
+  cmd->add_option("--points", options->points, "Initial states drawn from the initial box")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  cmd->add_option("--seed", options->seed, "Seed of the initial states")->capture_default_str();
+  cmd->add_option("--threads", options->threads, "Worker threads")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  cmd->add_option("--interval", options->interval, "wilson or clopper-pearson (95 %)")
+      ->capture_default_str();
+  cmd->add_flag("--json", options->json, "Print one JSON object");
+  cmd->callback([options]() { run_eval(*options); });
+}
+
+void add_commands(CLI::App& app) {
+  add_optimal(app);
+  add_eval(app);
+}
 
 }  // namespace
 }  // namespace dsrl::cli

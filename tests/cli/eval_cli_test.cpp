@@ -75,3 +75,45 @@ TEST(OptimalCli, RejectsDiscreteTasksAndBadOptions) {
 
 }  // namespace
 }  // namespace dsrl::testing
+
+namespace dsrl::testing {
+namespace {
+
+TEST(EvalCli, EvaluatesATrainedRunAndWritesEvalJson) {
+  const std::string dir = make_temp_dir();
+  const CommandResult train = run_dsrl(
+      "train --task dcmotor --deadline 15 --reward ds --obs rmdp --hidden 8,8 --steps 300 "
+      "--learning-starts 100 --eval-every 300 --eval-points 5 --batch 32 --out " + dir +
+      "/run --json");
+  ASSERT_EQ(train.exit_code, 0) << train.err;
+  const CommandResult a = run_dsrl("eval --run " + dir + "/run --points 300 --seed 3 --json");
+  ASSERT_EQ(a.exit_code, 0) << a.err;
+  const auto j = nlohmann::json::parse(a.out);
+  const double ds = j.at("ds_rate"), reach = j.at("reach_rate");
+  EXPECT_EQ(j.at("points"), 300);
+  EXPECT_EQ(j.at("deadline"), 15);
+  EXPECT_EQ(j.at("reward"), "ds");
+  EXPECT_LE(ds, reach);
+  EXPECT_NEAR(ds + j.at("collision_rate").get<double>() + j.at("miss_rate").get<double>() +
+                  j.at("failure_rate").get<double>(),
+              1.0, 1e-12);
+  EXPECT_LE(j.at("ci95")[0].get<double>(), ds);
+  EXPECT_GE(j.at("ci95")[1].get<double>(), ds);
+  std::ifstream stored(dir + "/run/eval.json");
+  ASSERT_TRUE(stored.good());
+  EXPECT_EQ(nlohmann::json::parse(stored).at("ds_rate"), j.at("ds_rate"));
+  // The rate does not depend on the thread count.
+  const CommandResult b =
+      run_dsrl("eval --run " + dir + "/run --points 300 --seed 3 --threads 2 --json");
+  ASSERT_EQ(b.exit_code, 0) << b.err;
+  EXPECT_EQ(nlohmann::json::parse(b.out).at("ds_rate"), j.at("ds_rate"));
+}
+
+TEST(EvalCli, RejectsAMissingRun) {
+  const CommandResult r = run_dsrl("eval --run /nonexistent/run");
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_NE(r.err.find("policy.dsrl"), std::string::npos) << r.err;
+}
+
+}  // namespace
+}  // namespace dsrl::testing

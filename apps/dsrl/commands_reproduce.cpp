@@ -1,0 +1,142 @@
+// dsrl reproduce table1|table2: the paper's tables, trained, evaluated and bracketed by P*;
+// dsrl plot: training curves of any runs.
+
+#include <fmt/format.h>
+
+#include <cstdint>
+#include <fstream>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "command.h"
+#include "dsrl/core/error.h"
+#include "dsrl/experiment/plot.h"
+#include "dsrl/experiment/reproduce.h"
+#include "reproduce_command.h"
+
+namespace dsrl::cli {
+namespace {
+
+struct TableOptions {
+  std::string budget = "quick";
+  std::string out;
+  int seeds = 3;
+  int jobs = 1;
+  std::uint64_t seed = 0;
+  std::string obs;
+  std::int64_t steps = 0;
+  bool no_plot = false;
+  bool json = false;
+};
+
+void run_table(int table, const TableOptions& t) {
+  experiment::ReproduceOptions o;
+  o.table = table;
+  o.budget = experiment::budget_by_name(t.budget);
+  o.out = t.out;
+  o.seeds = t.seeds;
+  o.jobs = t.jobs;
+  o.seed = t.seed;
+  if (!t.obs.empty()) o.observation = t.obs;
+  if (t.steps > 0) o.steps = t.steps;
+  o.plot = !t.no_plot;
+  o.progress = !t.json;
+  const experiment::ReproduceResult r = experiment::reproduce_table(o);
+  if (t.json) {
+    nlohmann::json j;
+    j["rows"] = nlohmann::json::array();
+    for (const auto& row : r.rows)
+      j["rows"].push_back({{"task", row.cell.task},
+                           {"kind", row.cell.kind},
+                           {"deadline", row.cell.deadline},
+                           {"reward", row.cell.reward},
+                           {"obs", row.cell.observation},
+                           {"seed", row.seed},
+                           {"ds_rate", row.ds_rate},
+                           {"ci95", {row.ci95.lo, row.ci95.hi}}});
+    j["optimal"] = nlohmann::json::array();
+    for (const auto& opt : r.optimal)
+      j["optimal"].push_back({{"task", opt.task},
+                              {"deadline", opt.deadline},
+                              {"p_star_lo", opt.result.p_star_lo},
+                              {"p_star_hi", opt.result.p_star_hi}});
+    j["wall_seconds"] = r.wall_seconds;
+    j["figures"] = r.figures;
+    j["out"] = t.out;
+    print_json(j);
+    return;
+  }
+  std::ifstream md(fmt::format("{}/table{}.md", t.out, table));
+  std::cout << md.rdbuf();
+  fmt::print("wrote {0}/table{1}.md, {0}/table{1}.csv, {0}/table{1}.json\n", t.out, table);
+}
+
+void add_table(CLI::App* reproduce, int table) {
+  auto t = std::make_shared<TableOptions>();
+  CLI::App* cmd = reproduce->add_subcommand(
+      fmt::format("table{}", table),
+      table == 1 ? "Table I: DC motor reach-avoid, T = 15, 20, 30, rewards ds / stl / distance"
+                 : "Table II: attitude reach and reach-avoid, T = 15, 20, 30, rewards ds / stl / "
+                   "distance");
+  cmd->add_option("--budget", t->budget, "quick, paper (or tiny, for tests)")->capture_default_str();
+  cmd->add_option("--out", t->out, "Output directory (runs/, tables, figures)")->required();
+  cmd->add_option("--seeds", t->seeds, "Training seeds per cell")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  cmd->add_option("--jobs", t->jobs, "Runs in parallel (threads)")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  cmd->add_option("--seed", t->seed, "First training seed")->capture_default_str();
+  cmd->add_option("--obs", t->obs,
+                  "Observation for every reward (ablation; default: rmdp for ds, plain for the "
+                  "baselines, as the paper)");
+  cmd->add_option("--steps", t->steps, "Training steps per run (overrides the budget)")
+      ->check(CLI::PositiveNumber);
+  cmd->add_flag("--no-plot", t->no_plot, "Skip the figures");
+  cmd->add_flag("--json", t->json, "Print one JSON object (rows, optimal)");
+  cmd->callback([t, table]() { run_table(table, *t); });
+}
+
+struct PlotCliOptions {
+  std::vector<std::string> dirs;
+  std::string out;
+  int window = 20;
+  bool json = false;
+};
+
+void add_plot(CLI::App& app) {
+  auto p = std::make_shared<PlotCliOptions>();
+  CLI::App* cmd = app.add_subcommand(
+      "plot", "Training curves (ds rate over steps, smoothed) of runs as PNG, via gnuplot");
+  cmd->add_option("dirs", p->dirs, "Run directories, or reproduce outputs (with runs/)")
+      ->required();
+  cmd->add_option("--out", p->out, "Where the PNGs go (default: the first directory)");
+  cmd->add_option("--window", p->window, "Moving-average window in rows")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  cmd->add_flag("--json", p->json, "Print {\"figures\": [...]}");
+  cmd->callback([p]() {
+    experiment::PlotOptions o;
+    o.out_dir = p->out;
+    o.window = p->window;
+    const std::vector<std::string> figures = experiment::plot_runs(p->dirs, o);
+    if (p->json) {
+      print_json({{"figures", figures}});
+    } else {
+      for (const std::string& f : figures) fmt::print("{}\n", f);
+    }
+  });
+}
+
+void add_commands(CLI::App& app) {
+  CLI::App* reproduce = reproduce_command(app);
+  add_table(reproduce, 1);
+  add_table(reproduce, 2);
+  add_plot(app);
+}
+
+}  // namespace
+}  // namespace dsrl::cli
+
+DSRL_REGISTER_COMMANDS(56, dsrl::cli::add_commands)

@@ -1,0 +1,104 @@
+#pragma once
+// The paper's Tables I and II (Sec. VI) reproduced: every (task kind, deadline, reward) cell trained
+// with SAC for several seeds, each run evaluated on the same test states, and beside each deadline
+// the bracket on P*, the best rate any controller can reach, computed on those same states.
+
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "dsrl/eval/interval.h"
+#include "dsrl/eval/optimal.h"
+
+namespace dsrl::experiment {
+
+/// How much each run trains. `paper` is the paper's setting (SB3's SAC defaults, 1M steps for the
+/// attitude tasks); `quick` fits this project's time limits; `tiny` exists for tests.
+struct Budget {
+  std::string name;
+  std::int64_t dcmotor_steps = 0;
+  std::int64_t attitude_steps = 0;
+  std::vector<int> hidden;
+  int batch = 256;
+  std::int64_t learning_starts = 100;
+  std::int64_t eval_every = 1000;  ///< a training-curve row every this many steps
+  int curve_points = 100;          ///< initial states of each training-curve row
+  int eval_points = 1000;          ///< initial states of the final evaluation (the paper's 1000)
+  int optimal_points_linear = 1000;
+  int optimal_points_nonlinear = 300;
+  eval::SearchBudget optimal_budget;
+};
+
+/// @throws InvalidArgument listing the names unless `name` is tiny, quick or paper.
+Budget budget_by_name(std::string_view name);
+
+struct Cell {
+  std::string task;  ///< built-in task name
+  std::string kind;  ///< "R" (reach) or "A" (reach-avoid), as the paper's tables say
+  int deadline = 0;
+  std::string reward;       ///< ds, stl, distance
+  std::string observation;  ///< rmdp for ds, plain for the baselines unless overridden
+  /// The paper's number for this cell, in percent.
+  std::optional<double> paper_percent;
+};
+
+/// The cells of table 1 (dcmotor, A) or table 2 (attitude-reach R, attitude A), each at T = 15, 20,
+/// 30 with rewards ds, stl, distance. `observation` (if given) replaces every cell's observation.
+/// @throws InvalidArgument if table is not 1 or 2 or the observation name is unknown.
+std::vector<Cell> table_cells(int table, const std::optional<std::string>& observation = {});
+
+struct ReproduceOptions {
+  int table = 1;
+  Budget budget;
+  std::string out;  ///< DIR: runs/ under it, tableN.{md,csv,json}, figures
+  int seeds = 3;
+  int jobs = 1;
+  std::uint64_t seed = 0;            ///< run k of a cell trains with seed + k
+  std::uint64_t eval_seed = 20240;   ///< the test states (the same for every run and for P*)
+  std::optional<std::string> observation;
+  std::optional<std::int64_t> steps;  ///< overrides the budget's steps (all tasks)
+  bool plot = true;
+  bool progress = false;  ///< one line on stderr per finished job
+};
+
+struct RunRow {
+  Cell cell;
+  std::uint64_t seed = 0;
+  std::string dir;
+  double ds_rate = 0.0;
+  eval::Interval ci95;
+  double reach_rate = 0.0, collision_rate = 0.0, miss_rate = 0.0, failure_rate = 0.0;
+  double train_seconds = 0.0;
+  bool reused = false;  ///< a finished run found in DIR was evaluated, not retrained
+};
+
+struct OptimalRow {
+  std::string task;
+  std::string kind;
+  int deadline = 0;
+  eval::OptimalResult result;
+  double seconds = 0.0;
+};
+
+struct ReproduceResult {
+  std::vector<RunRow> rows;
+  std::vector<OptimalRow> optimal;
+  double wall_seconds = 0.0;
+  std::vector<std::string> figures;  ///< PNG paths written
+};
+
+/// Trains, evaluates and brackets every cell, `jobs` at a time (threads), then writes
+/// OUT/tableN.md, .csv and .json and the training-curve figures. Runs already finished in
+/// OUT/runs (policy.dsrl at the budget's step count and eval.json) are evaluated again, not
+/// retrained, so an interrupted reproduction continues.
+/// @throws InvalidArgument on bad options; rethrows the first job's failure.
+ReproduceResult reproduce_table(const ReproduceOptions& options);
+
+/// The table in Markdown: per cell the mean ds rate over seeds, its spread (min-max), the mean
+/// of the Wilson intervals' ends, the paper's number, and per deadline the P* bracket.
+std::string table_markdown(int table, const ReproduceOptions& options,
+                           const ReproduceResult& result);
+
+}  // namespace dsrl::experiment

@@ -1,0 +1,212 @@
+#include "dsrl/experiment/plot.h"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <sstream>
+
+#include "dsrl/core/error.h"
+#include "dsrl/eval/run.h"
+
+namespace dsrl::experiment {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+struct Curve {
+  std::vector<double> steps;
+  std::vector<double> ds;
+};
+
+Curve read_progress(const std::string& dir) {
+  std::ifstream in(dir + "/progress.csv");
+  if (!in) throw Error(fmt::format("{}/progress.csv: cannot read", dir));
+  std::string line;
+  std::getline(in, line);
+  std::vector<std::string> header;
+  {
+    std::stringstream ss(line);
+    std::string field;
+    while (std::getline(ss, field, ',')) header.push_back(field);
+  }
+  const auto col = [&](const std::string& name) {
+    const auto it = std::find(header.begin(), header.end(), name);
+    if (it == header.end())
+      throw Error(fmt::format("{}/progress.csv: no '{}' column", dir, name));
+    return static_cast<std::size_t>(it - header.begin());
+  };
+  const std::size_t step_col = col("step"), ds_col = col("ds_rate");
+  Curve c;
+  while (std::getline(in, line)) {
+    if (line.empty()) continue;
+    std::vector<std::string> fields;
+    std::stringstream ss(line);
+    std::string field;
+    while (std::getline(ss, field, ',')) fields.push_back(field);
+    if (fields.size() <= std::max(step_col, ds_col)) continue;
+    c.steps.push_back(std::stod(fields[step_col]));
+    c.ds.push_back(std::stod(fields[ds_col]));
+  }
+  return c;
+}
+
+std::vector<std::string> find_runs(const std::vector<std::string>& dirs) {
+  std::vector<std::string> runs;
+  auto add_children = [&](const fs::path& parent) {
+    std::vector<std::string> found;
+    for (const auto& entry : fs::directory_iterator(parent))
+      if (entry.is_directory() && fs::exists(entry.path() / "policy.dsrl") &&
+          fs::exists(entry.path() / "progress.csv"))
+        found.push_back(entry.path().string());
+    std::sort(found.begin(), found.end());
+    runs.insert(runs.end(), found.begin(), found.end());
+  };
+  for (const std::string& d : dirs) {
+    require(fs::is_directory(d), fmt::format("plot: '{}' is not a directory", d));
+    if (fs::exists(fs::path(d) / "policy.dsrl")) {
+      runs.push_back(d);
+    } else if (fs::is_directory(fs::path(d) / "runs")) {
+      add_children(fs::path(d) / "runs");
+    } else {
+      add_children(d);
+    }
+  }
+  return runs;
+}
+
+std::string colour(const std::string& reward) {
+  // The paper's colours: deadline-safe orange, STL blue, distance green.
+  if (reward.starts_with("ds")) return "#ff7f0e";
+  if (reward == "stl") return "#1f77b4";
+  if (reward == "distance") return "#2ca02c";
+  if (reward == "pbrs") return "#9467bd";
+  return "#7f7f7f";
+}
+
+std::string label(const std::string& reward) {
+  if (reward == "ds") return "deadline-safe";
+  if (reward == "stl") return "STL";
+  if (reward == "distance") return "distance";
+  return reward;
+}
+
+struct Band {
+  std::vector<double> steps, mean, lo, hi;
+  int seeds = 0;
+};
+
+Band band(const std::vector<Curve>& curves, int window) {
+  Band b;
+  std::size_t rows = curves.front().steps.size();
+  for (const Curve& c : curves) rows = std::min(rows, c.steps.size());
+  std::vector<std::vector<double>> smooth;
+  for (const Curve& c : curves) smooth.push_back(moving_average(c.ds, window));
+  b.seeds = static_cast<int>(curves.size());
+  for (std::size_t i = 0; i < rows; ++i) {
+    double sum = 0, lo = 1e300, hi = -1e300;
+    for (const auto& s : smooth) {
+      sum += s[i];
+      lo = std::min(lo, s[i]);
+      hi = std::max(hi, s[i]);
+    }
+    b.steps.push_back(curves.front().steps[i]);
+    b.mean.push_back(sum / smooth.size());
+    b.lo.push_back(lo);
+    b.hi.push_back(hi);
+  }
+  return b;
+}
+
+std::string safe_name(std::string s) {
+  for (char& c : s)
+    if (!std::isalnum(static_cast<unsigned char>(c)) && c != '-' && c != '_') c = '_';
+  return s;
+}
+
+}  // namespace
+
+std::vector<double> moving_average(const std::vector<double>& values, int window) {
+  require(window >= 1, fmt::format("moving average: window must be >= 1 (got {})", window));
+  std::vector<double> out(values.size());
+  double sum = 0.0;
+  for (std::size_t i = 0; i < values.size(); ++i) {
+    sum += values[i];
+    if (i >= static_cast<std::size_t>(window)) sum -= values[i - window];
+    out[i] = sum / static_cast<double>(std::min<std::size_t>(i + 1, window));
+  }
+  return out;
+}
+
+std::vector<std::string> plot_runs(const std::vector<std::string>& dirs, const PlotOptions& options) {
+  require(options.window >= 1,
+          fmt::format("plot: window must be >= 1 (got {})", options.window));
+  const std::vector<std::string> runs = find_runs(dirs);
+  require(!runs.empty(), "plot: no runs (directories with policy.dsrl and progress.csv) found");
+  const std::string out_dir = options.out_dir.empty() ? dirs.front() : options.out_dir;
+  fs::create_directories(out_dir);
+
+  // task -> deadline -> "reward (obs)" -> curves over seeds
+  std::map<std::string, std::map<int, std::map<std::pair<std::string, std::string>, std::vector<Curve>>>>
+      groups;
+  for (const std::string& dir : runs) {
+    const eval::RunDescription run = eval::describe_run(dir);
+    Curve c = read_progress(dir);
+    if (c.steps.empty()) continue;
+    groups[run.task][run.deadline][{run.reward, run.observation}].push_back(std::move(c));
+  }
+  std::vector<std::string> figures;
+  for (const auto& [task, panels] : groups) {
+    const std::string stem = fmt::format("{}/{}-curves", out_dir, safe_name(task));
+    std::ofstream dat(stem + ".dat", std::ios::trunc);
+    std::ostringstream gp;
+    const int width = 520 * static_cast<int>(panels.size());
+    gp << fmt::format("set terminal pngcairo size {},460 enhanced font 'Sans,11'\n", width)
+       << fmt::format("set output '{}.png'\n", stem)
+       << fmt::format("set multiplot layout 1,{} title \"{}{}: deadline-safe rate during "
+                      "training (moving window {}, band: min-max over seeds)\"\n",
+                      panels.size(), options.title_prefix, task, options.window)
+       << "set yrange [0:1]\nset grid\nset key bottom right\nset xlabel 'training steps'\n"
+       << "set ylabel 'deadline-safe rate'\nset format x '%.0s%c'\n"
+       << "set style fill transparent solid 0.2 noborder\n";
+    int block = 0;
+    for (const auto& [deadline, lines] : panels) {
+      std::vector<std::string> plots;
+      for (const auto& [key, curves] : lines) {
+        const Band b = band(curves, options.window);
+        dat << fmt::format("# {} T={} {} ({}) seeds={}\n", task, deadline, key.first, key.second,
+                           b.seeds);
+        for (std::size_t i = 0; i < b.steps.size(); ++i)
+          dat << fmt::format("{} {:.6f} {:.6f} {:.6f}\n", b.steps[i], b.mean[i], b.lo[i], b.hi[i]);
+        dat << "\n\n";
+        const std::string c = colour(key.first);
+        plots.push_back(fmt::format("'{}.dat' index {} using 1:3:4 with filledcurves lc rgb '{}' "
+                                    "notitle",
+                                    stem, block, c));
+        plots.push_back(fmt::format("'{}.dat' index {} using 1:2 with lines lw 2 lc rgb '{}' "
+                                    "title '{} ({}, {} seed{})'",
+                                    stem, block, c, label(key.first), key.second, b.seeds,
+                                    b.seeds == 1 ? "" : "s"));
+        ++block;
+      }
+      gp << fmt::format("set title 'T = {}'\n", deadline) << "plot " << fmt::format("{}", fmt::join(plots, ", \\\n     ")) << '\n';
+    }
+    gp << "unset multiplot\n";
+    {
+      std::ofstream script(stem + ".gp", std::ios::trunc);
+      script << gp.str();
+    }
+    dat.close();
+    const std::string command = fmt::format("gnuplot '{}.gp' 2> '{}.gnuplot.log'", stem, stem);
+    if (std::system(command.c_str()) != 0)
+      throw Error(fmt::format("plot: gnuplot failed on {}.gp (see {}.gnuplot.log)", stem, stem));
+    figures.push_back(stem + ".png");
+  }
+  return figures;
+}
+
+}  // namespace dsrl::experiment

@@ -1,0 +1,62 @@
+// dsrl reproduce table1 end to end at the tiny budget, and dsrl plot on its runs.
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include <filesystem>
+#include <fstream>
+
+#include "cli/cli_harness.h"
+
+namespace dsrl::testing {
+namespace {
+
+TEST(ReproduceCli, Table1TinyBudgetEndToEnd) {
+  const std::string dir = make_temp_dir() + "/t1";
+  const CommandResult r = run_dsrl(
+      "reproduce table1 --budget tiny --seeds 1 --jobs 2 --steps 200 --out " + dir + " --json");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  ASSERT_EQ(j.at("rows").size(), 9u);  // 3 deadlines x 3 rewards x 1 seed
+  for (const auto& row : j.at("rows")) {
+    EXPECT_EQ(row.at("task"), "dcmotor");
+    const double ds = row.at("ds_rate");
+    EXPECT_GE(ds, 0.0);
+    EXPECT_LE(ds, 1.0);
+    EXPECT_LE(row.at("ci95")[0].get<double>(), ds);
+    EXPECT_GE(row.at("ci95")[1].get<double>(), ds);
+    EXPECT_EQ(row.at("obs"), row.at("reward") == "ds" ? "rmdp" : "plain");
+  }
+  ASSERT_EQ(j.at("optimal").size(), 3u);
+  for (const auto& opt : j.at("optimal")) {
+    EXPECT_LE(opt.at("p_star_lo").get<double>(), opt.at("p_star_hi").get<double>());
+  }
+  for (const char* file : {"table1.md", "table1.csv", "table1.json", "dcmotor-curves.png",
+                           "dcmotor-curves.gp"})
+    EXPECT_TRUE(std::filesystem::exists(dir + "/" + file)) << file;
+  std::ifstream md(dir + "/table1.md");
+  const std::string text((std::istreambuf_iterator<char>(md)), std::istreambuf_iterator<char>());
+  EXPECT_NE(text.find("86.5"), std::string::npos);  // the paper's number beside ours
+  EXPECT_NE(text.find("P* bracket"), std::string::npos);
+
+  // A second call finds the finished runs and does not retrain them.
+  const CommandResult again = run_dsrl(
+      "reproduce table1 --budget tiny --seeds 1 --jobs 2 --steps 200 --no-plot --out " + dir +
+      " --json");
+  ASSERT_EQ(again.exit_code, 0) << again.err;
+  EXPECT_EQ(nlohmann::json::parse(again.out).at("rows"), j.at("rows"));
+
+  const CommandResult plot = run_dsrl("plot " + dir + " --out " + dir + "/plots --json");
+  ASSERT_EQ(plot.exit_code, 0) << plot.err;
+  EXPECT_TRUE(std::filesystem::exists(dir + "/plots/dcmotor-curves.png"));
+}
+
+TEST(ReproduceCli, RejectsBadArguments) {
+  EXPECT_NE(run_dsrl("reproduce table1 --budget huge --out /tmp/x").exit_code, 0);
+  EXPECT_NE(run_dsrl("reproduce table3 --out /tmp/x").exit_code, 0);
+  EXPECT_NE(run_dsrl("reproduce table1 --budget tiny").exit_code, 0);
+  EXPECT_NE(run_dsrl("plot /nonexistent").exit_code, 0);
+}
+
+}  // namespace
+}  // namespace dsrl::testing
