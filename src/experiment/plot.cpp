@@ -170,7 +170,7 @@ std::vector<std::string> plot_runs(const std::vector<std::string>& dirs, const P
        << fmt::format("set multiplot layout 1,{} title \"{}{}: deadline-safe rate during "
                       "training (moving window {}, band: min-max over seeds)\"\n",
                       panels.size(), options.title_prefix, task, options.window)
-       << "set yrange [0:1]\nset grid\nset key bottom right\nset xlabel 'training steps'\n"
+       << "set yrange [0:1]\nset grid\nset key bottom right opaque box\nset xlabel 'training steps'\n"
        << "set ylabel 'deadline-safe rate'\nset format x '%.0s%c'\n"
        << "set style fill transparent solid 0.2 noborder\n";
     int block = 0;
