@@ -58,15 +58,20 @@ void DgpqConfig::validate() const {
 }
 
 DgpqConfig default_dgpq_config() {
+  // Tuned on dcmotor-discrete / ds-pac / rmdp-compact (docs/DGPQ.md): exact U-form, gamma = 1, a
+  // narrow kernel, a small Lipschitz constant so that one failure lowers Q̂ over a wide region, and
+  // the current's feature shrunk (it ranges over +-5, ten times the angle's scaled range).
   DgpqConfig c;
-  c.learner.epsilon1 = 0.5;
-  c.learner.lipschitz = 10.0;
-  c.learner.variance_tolerance = 0.1;
+  c.relative_to_balance = true;
+  c.learner.epsilon1 = 0.025;
+  c.learner.lipschitz = 2.0;
+  c.learner.variance_tolerance = 0.3;
   c.learner.gamma = 1.0;
-  c.learner.gp.length_scale = 0.3;
+  c.learner.gp.length_scale = 0.03;
   c.learner.gp.signal_variance = 1.0;
   c.learner.gp.noise_variance = 0.1;
   c.learner.gp.budget = 100;
+  c.feature_weights = {1.0, 1.0, 0.05, 0.3, 0.0, 1.0};  // theta, omega, i, time left, balance, K
   return c;
 }
 
@@ -135,9 +140,12 @@ int DgpqAgent::train_episode(env::Env& env, Rng& rng) {
     const env::StepResult result = env.step(action);
     ++steps;
     features(env, x_next_);
-    const double reward = config_.relative_to_balance
-                              ? result.reward + balance_before - env.balance()
-                              : result.reward;
+    // U = Q + b: r + b_{t-1} - b_t telescopes to the return; at the end the remaining balance is
+    // added back so that the sum is the return exactly whatever the reward leaves in it.
+    const double reward =
+        !config_.relative_to_balance ? result.reward
+        : result.terminated          ? result.reward + balance_before
+                                     : result.reward + balance_before - env.balance();
     // A truncation (the clock, on observations without time) bootstraps; a termination does not.
     learner_.observe(x_, action, reward, x_next_, result.terminated);
     x_.swap(x_next_);

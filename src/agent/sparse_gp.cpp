@@ -2,6 +2,8 @@
 
 #include <fmt/format.h>
 
+#include <Eigen/Cholesky>
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -149,7 +151,8 @@ void SparseGp::update(const Eigen::Ref<const Vector>& x, double y) {
     int cheapest = 0;
     double best = std::numeric_limits<double>::infinity();
     for (int i = 0; i < size_; ++i) {
-      const double score = alpha_[i] * alpha_[i] / (Q_(i, i) + C_(i, i));
+      const double denominator = std::max(Q_(i, i) + C_(i, i), 1e-300);
+      const double score = alpha_[i] * alpha_[i] / denominator;
       if (score < best) {
         best = score;
         cheapest = i;
@@ -157,6 +160,18 @@ void SparseGp::update(const Eigen::Ref<const Vector>& x, double y) {
     }
     delete_basis_vector(cheapest);
   }
+}
+
+void SparseGp::rebuild_q() {
+  // Rank-one updates can drift Q away from K_BV^{-1} when the basis is nearly degenerate; a fresh
+  // inverse (allocates, O(n^3)) restores it. Rare: only when a diagonal entry stops being positive.
+  const int n = size_;
+  Matrix K(n, n);
+  for (int i = 0; i < n; ++i)
+    for (int j = 0; j < n; ++j) K(i, j) = kernel(basis_.col(i), basis_.col(j));
+  K.diagonal().array() += 1e-12 * config_.signal_variance;
+  Q_.topLeftCorner(n, n) = K.ldlt().solve(Matrix::Identity(n, n));
+  ++q_rebuilds_;
 }
 
 void SparseGp::delete_basis_vector(int index) {
@@ -171,6 +186,7 @@ void SparseGp::delete_basis_vector(int index) {
     Q_.col(index).head(size_).swap(Q_.col(last).head(size_));
   }
   const int n = last;
+  if (!(Q_(last, last) > 0.0)) rebuild_q();
   const double a_star = alpha_[last];
   const double c_star = C_(last, last);
   const double q_star = Q_(last, last);

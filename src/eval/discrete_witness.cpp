@@ -100,7 +100,9 @@ class Search {
         deadline_(config.deadline > 0 ? config.deadline : task.deadline()),
         model_(linear_model(task, deadline_)),
         centre_(task.target().center()),
-        radius_(target_radius(task.target())) {}
+        radius_(target_radius(task.target())),
+        free_(task.state_dim()),
+        probe_(task.state_dim()) {}
 
   DiscreteWitness run(const Eigen::Ref<const Vector>& s0) {
     DiscreteWitness out;

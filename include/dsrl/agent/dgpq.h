@@ -7,11 +7,12 @@
 // tie-breaking, during training and evaluation alike (DGPQ explores through optimism, not noise).
 //
 // Value form. With `relative_to_balance`, the learner represents Q(x, a) = -b(x) + U(x, a), b the
-// env's balance, and learns U from the rewards r_t + b_{t-1} - b_t. For ds and ds-pac with
+// env's balance, and learns U from the rewards r_t + b_{t-1} - b_t (r_T + b_{T-1} at the end, so
+// the rewards still sum to the return). For ds and ds-pac with
 // gamma = 1 this is exact (every episode's return is R_reach or R_fail, so the value-to-go is that
 // return minus what was paid so far, b), it gives the same greedy actions (b does not depend on the
 // action), U's range is [R_fail, R_reach] and U = Q at s_0 where b = 0, so a PAC statement on U at
-// s_0 is one on Q. It is off by default: the default learns Q on the rewards as paid.
+// s_0 is one on Q. The reference configuration uses it; DgpqConfig{} learns Q on the rewards as paid.
 
 #include <cstdint>
 #include <functional>
@@ -68,7 +69,9 @@ struct DgpqConfig {
   void validate() const;
 };
 
-/// The reference configuration for dcmotor-discrete under ds-pac (docs/DGPQ.md explains it).
+/// The reference configuration for dcmotor-discrete under ds-pac on rmdp-compact observations
+/// (docs/DGPQ.md explains it). Its feature_weights have 6 entries (that observation's); for other
+/// tasks clear or replace them.
 DgpqConfig default_dgpq_config();
 
 /// The evaluation states a config stands for (its eval_states, or the drawn ones).

@@ -45,6 +45,8 @@ class SparseGp {
   int size() const { return size_; }
   /// Observations taken since the last reset.
   long observations() const { return observations_; }
+  /// Times Q was recomputed from scratch because rank-one updates had made it lose definiteness.
+  long q_rebuilds() const { return q_rebuilds_; }
 
   /// Forgets every observation (the prior: mean 0, variance s_f^2).
   void reset();
@@ -72,11 +74,13 @@ class SparseGp {
   void check_input(const Eigen::Ref<const Vector>& x, const char* what) const;
   void fill_kernel_vector(const Eigen::Ref<const Vector>& x) const;
   void delete_basis_vector(int index);
+  void rebuild_q();
 
   SparseGpConfig config_;
   double inv_two_l2_;
   int size_ = 0;
   long observations_ = 0;
+  long q_rebuilds_ = 0;
   Matrix basis_;  ///< input_dim x (budget + 1): one column per basis vector
   Vector alpha_;  ///< budget + 1
   Matrix C_;      ///< (budget + 1)^2

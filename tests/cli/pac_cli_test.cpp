@@ -1,0 +1,60 @@
+// dsrl pac-bound and a tiny dsrl reproduce pac, end to end.
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <nlohmann/json.hpp>
+#include <numbers>
+
+#include "cli_harness.h"
+
+namespace dsrl::testing {
+namespace {
+
+TEST(CliPac, BoundNumbers) {
+  const CommandResult r = run_dsrl("pac-bound --epsilon 1 --delta 0.05 --reward ds-pac --json");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  EXPECT_DOUBLE_EQ(j["epsilon_ds"].get<double>(), 0.05);
+  EXPECT_DOUBLE_EQ(j["confidence"].get<double>(), 0.95);
+  const double d_max = std::sqrt(std::numbers::pi * std::numbers::pi / 4.0 + 2.0);
+  EXPECT_NEAR(j["d_max"].get<double>(), d_max, 1e-12);
+  EXPECT_NEAR(j["value_range"][1].get<double>(), 10.0 + (d_max - 0.5) * 99.0, 1e-9);
+  EXPECT_DOUBLE_EQ(j["value_range"][0].get<double>(), -10.0);
+}
+
+TEST(CliPac, BoundOnOtherTaskAndRewardChecks) {
+  // dcmotor: box [0,-1,-10]..[pi,1,10], centre (pi/2,0,0), T = 15.
+  const CommandResult r = run_dsrl("pac-bound --epsilon 2 --delta 0.1 --task dcmotor --json");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  EXPECT_DOUBLE_EQ(j["epsilon_ds"].get<double>(), 0.1);
+  const double d_max = std::sqrt(std::numbers::pi * std::numbers::pi / 4.0 + 1.0 + 100.0);
+  EXPECT_NEAR(j["value_range"][1].get<double>(), 10.0 + (d_max - 0.5) * 14.0, 1e-9);
+  const CommandResult bad = run_dsrl("pac-bound --epsilon 1 --delta 0.05 --reward ds");
+  EXPECT_NE(bad.exit_code, 0);
+  EXPECT_NE(bad.err.find("ds-pac"), std::string::npos);
+}
+
+TEST(CliPac, TinyReproduce) {
+  const std::string dir = make_temp_dir();
+  const CommandResult r = run_dsrl("reproduce pac --out " + dir +
+                                   " --episodes 4 --points 4 --beam-width 4 --lookahead 10 "
+                                   "--no-plots --json");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  for (const char* key : {"episodes", "peak_ds_rate", "episodes_to_peak", "p_star_lo",
+                          "epsilon_ds", "delta", "bound_holds"}) {
+    EXPECT_TRUE(j.contains(key)) << key;
+  }
+  EXPECT_EQ(j["episodes"], 4);
+  EXPECT_EQ(j["bound_holds"].get<bool>(),
+            j["peak_ds_rate"].get<double>() >= j["p_star_lo"].get<double>() - j["epsilon_ds"].get<double>());
+  EXPECT_TRUE(std::filesystem::exists(dir + "/progress.csv"));
+  EXPECT_TRUE(std::filesystem::exists(dir + "/witnesses.json"));
+  EXPECT_TRUE(std::filesystem::exists(dir + "/result.json"));
+}
+
+}  // namespace
+}  // namespace dsrl::testing
