@@ -233,7 +233,7 @@ Budget budget_by_name(std::string_view name) {
     b.optimal_budget.max_iterations = 30;
     b.optimal_budget.max_starts = 3;
   } else if (name == "quick") {
-    b.dcmotor_steps = 30'000;
+    b.dcmotor_steps = 60'000;
     b.attitude_steps = 60'000;
     b.hidden = {64, 64};
     b.eval_every = 1000;
