@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "dsrl/nn/adam.h"
+#include "dsrl/nn/gemm.h"
 #include "dsrl/nn/mlp.h"
 
 namespace {
@@ -35,6 +36,23 @@ void BM_DenseForward(benchmark::State& state) {
   set_flops(state, 2.0 * in * out * batch + 2.0 * out * batch);
 }
 BENCHMARK(BM_DenseForward)->Args({64, 64, 100})->Args({256, 256, 256})->Args({4, 256, 256});
+
+// Eigen's blocked GEMM (nn::gemm with our packing buffers) on the forward product alone, the
+// baseline of the fused kernel that BM_DenseForward runs; args: out, batch, in.
+void BM_EigenGemm(benchmark::State& state) {
+  const int m = state.range(0), n = state.range(1), k = state.range(2);
+  Eigen::MatrixXf a = Eigen::MatrixXf::Random(m, k), b = Eigen::MatrixXf::Random(k, n), c(m, n);
+  dsrl::nn::GemmScratch<float> scratch;
+  scratch.reserve(m, n, k);
+  for (auto _ : state) {
+    c.setZero();
+    dsrl::nn::gemm<float>(dsrl::nn::Op::none, dsrl::nn::Op::none, m, n, k, 1.0f, a.data(), m,
+                          b.data(), k, c.data(), m, scratch);
+    benchmark::DoNotOptimize(c.data());
+  }
+  set_flops(state, 2.0 * m * n * k);
+}
+BENCHMARK(BM_EigenGemm)->Args({64, 100, 64})->Args({256, 256, 256});
 
 void BM_MlpForwardBackward(benchmark::State& state) {
   const int in = state.range(0), hidden = state.range(1), batch = state.range(2);
