@@ -14,6 +14,7 @@
 #include <toml++/toml.h>
 
 #include "command.h"
+#include "dsrl/agent/dgpq.h"
 #include "dsrl/agent/sac_train.h"
 #include "dsrl/core/error.h"
 #include "dsrl/env/env.h"
@@ -30,6 +31,7 @@ struct TrainSettings {
   std::uint64_t seed = 0, eval_seed = 1'000'003;
   std::int64_t eval_every = 5'000;
   int eval_points = 20;
+  int episodes = 0;
   int threads = 1;
   bool resume = false, json = false, fixed_ent_coef = false;
   std::optional<double> gamma, target_entropy;
@@ -104,6 +106,46 @@ Key make_key(CLI::Option* option, T& target, const std::string& key) {
   return k;
 }
 
+// DGPQ (discrete actions): episodes instead of steps; its progress.csv has one row per evaluation.
+void run_train_dgpq(const TrainSettings& o, const env::Env& env) {
+  require(env.discrete_actions(),
+          fmt::format("train: --agent dgpq needs a task with a discrete action set; '{}' has continuous "
+                      "actions (use --agent sac)", env.task().name()));
+  agent::DgpqConfig config = agent::default_dgpq_config();
+  // The default feature weights are tuned for dcmotor-discrete's rmdp-compact observation.
+  if (env.task().name() != "dcmotor-discrete" || env.config().observation != env::ObservationKind::rmdp_compact) {
+    config.feature_weights.clear();
+  }
+  config.learner.gamma = o.gamma.value_or(env.default_gamma());
+  config.eval_points = o.eval_points;
+  config.eval_seed = o.eval_seed;
+  const int episodes = o.episodes > 0 ? o.episodes
+                                      : static_cast<int>(std::max<std::int64_t>(1, o.steps / env.deadline()));
+  Rng rng(o.seed);
+  std::filesystem::create_directories(o.out);
+  const agent::DgpqTrainResult r = agent::train_dgpq(env, config, episodes, rng);
+  agent::write_dgpq_progress_csv(o.out + "/progress.csv", r);
+  const double final_return = r.rows.empty() ? 0.0 : r.rows.back().mean_return;
+  const double steps_per_s = r.wall_s > 0 ? static_cast<double>(r.steps) / r.wall_s : 0.0;
+  if (o.json) {
+    print_json({{"agent", "dgpq"},
+                {"episodes", r.episodes},
+                {"steps", r.steps},
+                {"wall_s", r.wall_s},
+                {"steps_per_s", steps_per_s},
+                {"delayed_updates", r.delayed_updates},
+                {"peak_ds_rate", r.peak_ds_rate},
+                {"episodes_to_peak", r.episodes_to_peak},
+                {"final_ds_rate", r.final_ds_rate},
+                {"final_eval_return", final_return},
+                {"out", o.out}});
+  } else {
+    fmt::print("DGPQ: {} episodes ({} steps) in {:.2f} s: final ds_rate {:.3f}, peak {:.3f} after {} "
+               "episodes; {}/progress.csv\n",
+               r.episodes, r.steps, r.wall_s, r.final_ds_rate, r.peak_ds_rate, r.episodes_to_peak, o.out);
+  }
+}
+
 void run_train(TrainSettings& o, std::map<std::string, Key>& keys) {
   std::string config_path = o.config;
   if (config_path.empty() && o.resume && !o.out.empty() &&
@@ -129,7 +171,8 @@ void run_train(TrainSettings& o, std::map<std::string, Key>& keys) {
   }
   require(!o.task.empty(), "train: --task is required (or --config / --resume with a config.toml)");
   require(!o.out.empty(), "train: --out is required");
-  require(o.agent == "sac", fmt::format("train: --agent must be sac (got '{}')", o.agent));
+  require(o.agent == "sac" || o.agent == "dgpq",
+          fmt::format("train: --agent must be sac or dgpq (got '{}')", o.agent));
   o.sac.hidden = parse_hidden(o.hidden);
   o.sac.threads = o.threads;
   o.sac.target_entropy = o.target_entropy;
@@ -175,6 +218,10 @@ void run_train(TrainSettings& o, std::map<std::string, Key>& keys) {
         << resolved << '\n';
   }
 
+  if (o.agent == "dgpq") {
+    run_train_dgpq(o, env);
+    return;
+  }
   const agent::TrainResult r = agent::train_sac(env, o.sac, options);
   if (o.json) {
     print_json({{"steps", r.steps},
@@ -216,7 +263,8 @@ void add_train(CLI::App& app) {
   add("deadline", o->deadline, "Deadline T (0: the task's)");
   add("reward", o->reward, "ds, ds-pac, pbrs, episodic, distance, stl, native");
   add("obs", o->observation, "plain, time, rmdp, rmdp-compact");
-  add("agent", o->agent, "sac");
+  add("agent", o->agent, "sac (continuous actions) or dgpq (discrete actions)");
+  add("episodes", o->episodes, "dgpq: training episodes (0: --steps / deadline)");
   add("steps", o->steps, "Environment steps in total (a resume continues up to it)");
   add("seed", o->seed, "Random seed (networks, exploration, batches)");
   add("out", o->out, "Run directory (config.toml, progress.csv, policy.dsrl)");
