@@ -71,7 +71,9 @@ Env::Env(task::Task task, EnvConfig config)
       next_state_(Vector::Zero(task_.state_dim())),
       action_(Vector::Zero(task_.actions().dim())),
       observation_(Vector::Zero(observation_dim_)),
-      history_(static_cast<std::size_t>(deadline_), 0.0) {}
+      history_(static_cast<std::size_t>(deadline_), 0.0),
+      scale_center_(task_.observation_box().center()),
+      scale_half_width_(task_.observation_box().half_width()) {}
 
 Env::Env(const Env& other)
     : task_(other.task_),
@@ -84,6 +86,8 @@ Env::Env(const Env& other)
       action_(other.action_),
       observation_(other.observation_),
       history_(other.history_),
+      scale_center_(other.scale_center_),
+      scale_half_width_(other.scale_half_width_),
       t_(other.t_),
       started_(other.started_),
       done_(other.done_),
@@ -106,8 +110,8 @@ void Env::reset(Rng& rng) {
 }
 
 void Env::reset(const Eigen::Ref<const Vector>& s0) {
-  require(s0.size() == task_.state_dim(),
-          fmt::format("reset: initial state has {} entries, expected {}", s0.size(), task_.state_dim()));
+  require(s0.size() == task_.state_dim(), "reset: initial state has {} entries, expected {}", s0.size(),
+          task_.state_dim());
   require(s0.allFinite(), "reset: initial state is not finite");
   state_ = s0;
   t_ = 0;
@@ -120,18 +124,18 @@ void Env::reset(const Eigen::Ref<const Vector>& s0) {
 }
 
 StepResult Env::step(const Eigen::Ref<const Vector>& action) {
-  require(!discrete_actions(), fmt::format("task '{}' has discrete actions: step with an index", task_.name()));
+  require(!discrete_actions(), "task '{}' has discrete actions: step with an index", task_.name());
   require(action.size() == action_.size(),
-          fmt::format("step: action has {} entries, expected {}", action.size(), action_.size()));
+          "step: action has {} entries, expected {}", action.size(), action_.size());
   require(action.allFinite(), "step: action is not finite");
   action_ = action.cwiseMax(action_low()).cwiseMin(action_high());
   return advance(action_);
 }
 
 StepResult Env::step(int index) {
-  require(discrete_actions(), fmt::format("task '{}' has continuous actions: step with a vector", task_.name()));
+  require(discrete_actions(), "task '{}' has continuous actions: step with a vector", task_.name());
   require(index >= 0 && index < num_actions(),
-          fmt::format("step: action index {} is out of range 0..{}", index, num_actions() - 1));
+          "step: action index {} is out of range 0..{}", index, num_actions() - 1);
   action_ = task_.actions().action(index);
   return advance(action_);
 }
@@ -191,7 +195,6 @@ StepResult Env::advance(const Vector& plant_input) {
 
 void Env::write_observation() {
   const task::ObservationFeatures& features = task_.features();
-  const Box& box = task_.observation_box();
   Eigen::Index k = 0;
   for (int i = 0; i < task_.state_dim(); ++i) {
     const bool angle =
@@ -200,7 +203,7 @@ void Env::write_observation() {
       observation_[k++] = std::cos(state_[i]);
       observation_[k++] = std::sin(state_[i]);
     } else if (features.scale) {
-      observation_[k++] = (state_[i] - box.center()[i]) / box.half_width()[i];
+      observation_[k++] = (state_[i] - scale_center_[i]) / scale_half_width_[i];
     } else {
       observation_[k++] = state_[i];
     }
@@ -223,7 +226,7 @@ void Env::write_observation() {
 
 void Env::observation(Eigen::Ref<Eigen::VectorXf> out) const {
   require(out.size() == observation_dim_,
-          fmt::format("observation: buffer has {} entries, expected {}", out.size(), observation_dim_));
+          "observation: buffer has {} entries, expected {}", out.size(), observation_dim_);
   out = observation_.cast<float>();
 }
 

@@ -20,11 +20,11 @@ Plant::Plant(int state_dim, int action_dim, double dt)
 StepStatus Plant::step(const Eigen::Ref<const Vector>& x, const Eigen::Ref<const Vector>& u,
                        Eigen::Ref<Vector> x_next) const {
   require(x.size() == state_dim_,
-          fmt::format("plant step: state has {} entries, expected {}", x.size(), state_dim_));
+          "plant step: state has {} entries, expected {}", x.size(), state_dim_);
   require(u.size() == action_dim_,
-          fmt::format("plant step: action has {} entries, expected {}", u.size(), action_dim_));
+          "plant step: action has {} entries, expected {}", u.size(), action_dim_);
   require(x_next.size() == state_dim_,
-          fmt::format("plant step: output has {} entries, expected {}", x_next.size(), state_dim_));
+          "plant step: output has {} entries, expected {}", x_next.size(), state_dim_);
   require(x.allFinite(), "plant step: state is not finite");
   require(u.allFinite(), "plant step: action is not finite");
   do_step(x, u, x_next);

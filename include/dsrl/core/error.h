@@ -5,8 +5,11 @@
 // the offending argument or field; internal invariants use DSRL_ASSERT, which stays on in release
 // builds because the checks are cheap and a silent wrong answer is worse than an abort.
 
+#include <fmt/format.h>
+
 #include <stdexcept>
 #include <string>
+#include <utility>
 
 namespace dsrl {
 
@@ -36,8 +39,18 @@ class ParseError : public Error {
 };
 
 /// Throws InvalidArgument(message) unless condition holds.
+inline void require(bool condition, const char* message) {
+  if (!condition) throw InvalidArgument(message);
+}
 inline void require(bool condition, const std::string& message) {
   if (!condition) throw InvalidArgument(message);
+}
+/// Throws InvalidArgument(fmt::format(format, args...)) unless condition holds. The message is
+/// built only on failure, so checks in hot paths (a plant or environment step) do not allocate.
+template <typename... Args>
+  requires(sizeof...(Args) > 0)
+void require(bool condition, fmt::format_string<Args...> format, Args&&... args) {
+  if (!condition) throw InvalidArgument(fmt::format(format, std::forward<Args>(args)...));
 }
 
 [[noreturn]] void assertion_failed(const char* expression, const char* file, int line);

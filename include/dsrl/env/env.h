@@ -118,6 +118,7 @@ class Env {
   // Episode state, allocated once in the constructor.
   Vector state_, next_state_, action_, observation_;
   std::vector<double> history_;  ///< rewards paid before the first reach (R-MDP), zeros after
+  Vector scale_center_, scale_half_width_;  ///< the observation box, kept to scale without allocating
   int t_ = 0;
   bool started_ = false;
   bool done_ = false;
