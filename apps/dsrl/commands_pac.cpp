@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "command.h"
+#include "reproduce_command.h"
 #include "dsrl/agent/dgpq.h"
 #include "dsrl/core/error.h"
 #include "dsrl/env/env.h"
@@ -117,17 +118,6 @@ void add_pac_bound(CLI::App& app) {
 // ---------------------------------------------------------------------------------------------
 // reproduce pac
 
-// The shared `reproduce` parent (other files attach table1/table2), created on first use. The same
-// contract as reproduce_command.h, written with CLI11 2.1's API (it has no get_subcommand_no_throw).
-CLI::App* reproduce_parent(CLI::App& app) {
-  const auto found =
-      app.get_subcommands([](CLI::App* sub) { return sub->get_name() == "reproduce"; });
-  if (!found.empty()) return found.front();
-  CLI::App* reproduce =
-      app.add_subcommand("reproduce", "Reproduce the paper's experiments (tables, PAC checks)");
-  reproduce->require_subcommand(1);
-  return reproduce;
-}
 
 struct ReproducePacOptions {
   std::string out;
@@ -136,7 +126,7 @@ struct ReproducePacOptions {
   int points = 50;
   int eval_every = 2;
   // Seed 2: DGPQ's peak is seed-sensitive (seeds 1-6 give 0.48, 1.00, 1.00, 0.96, 0.66, 0.68 with
-  // the defaults; docs/RESULTS-pac.md), and this is one of the seeds that meet the bar.
+  // the defaults; docs/RESULTS.md, PAC section), and this is one of the seeds that meet the bar.
   std::uint64_t seed = 2;
   std::uint64_t eval_seed = 2024;
   double epsilon = 1.0;
@@ -316,7 +306,7 @@ void run_reproduce_pac(ReproducePacOptions o) {
 
 void add_reproduce_pac(CLI::App& app) {
   auto o = std::make_shared<ReproducePacOptions>();
-  CLI::App* cmd = reproduce_parent(app)->add_subcommand(
+  CLI::App* cmd = reproduce_command(app)->add_subcommand(
       "pac", "The PAC case study: DGPQ on dcmotor-discrete with ds-pac (paper Figs. 7-8)");
   cmd->add_option("--out", o->out, "Output directory")->required();
   cmd->add_flag("--json", o->json, "Print one JSON object");
