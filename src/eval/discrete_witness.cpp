@@ -23,15 +23,6 @@ void DiscreteWitnessConfig::validate() const {
   require(threads >= 1, fmt::format("witness search: threads must be >= 1, got {}", threads));
 }
 
-std::string to_string(WitnessStatus status) {
-  switch (status) {
-    case WitnessStatus::witness: return "witness";
-    case WitnessStatus::unreachable: return "unreachable";
-    case WitnessStatus::undecided: return "undecided";
-  }
-  return "undecided";
-}
-
 bool replay_is_deadline_safe(const task::Task& task, int deadline, const Eigen::Ref<const Vector>& s0,
                              const std::vector<int>& actions) {
   require(static_cast<int>(actions.size()) == deadline,

@@ -11,14 +11,12 @@
 
 namespace dsrl::testing {
 
-namespace {
-std::string slurp(const std::string& path) {
+std::string read_file(const std::string& path) {
   std::ifstream in(path);
   std::stringstream ss;
   ss << in.rdbuf();
   return ss.str();
 }
-}  // namespace
 
 std::string make_temp_dir() {
   char pattern[] = "/tmp/dsrl-test-XXXXXX";
@@ -37,8 +35,8 @@ CommandResult run_dsrl(const std::string& arguments, const std::string& director
   const int status = std::system(command.c_str());
   CommandResult result;
   result.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
-  result.out = slurp(out_path);
-  result.err = slurp(err_path);
+  result.out = read_file(out_path);
+  result.err = read_file(err_path);
   std::remove(out_path.c_str());
   std::remove(err_path.c_str());
   std::remove(dir.c_str());

@@ -15,6 +15,9 @@ struct CommandResult {
 /// (the current one if empty).
 CommandResult run_dsrl(const std::string& arguments, const std::string& directory = "");
 
+/// The whole content of a file ("" if it cannot be read).
+std::string read_file(const std::string& path);
+
 /// A fresh temporary directory for one test.
 std::string make_temp_dir();
 

@@ -13,13 +13,6 @@
 namespace dsrl::testing {
 namespace {
 
-std::string slurp(const std::string& path) {
-  std::ifstream in(path);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
 const char* kQuick =
     "train --task pendulum --reward native --obs plain --hidden 16,16 --batch 32 --eval-every 150 "
     "--eval-points 2 --seed 3 --json";
@@ -34,7 +27,7 @@ TEST(CliTrain, JsonAndRunDirectory) {
   EXPECT_EQ(j["steps"], 300);
   EXPECT_TRUE(std::filesystem::exists(dir + "/run/policy.dsrl"));
   EXPECT_TRUE(std::filesystem::exists(dir + "/run/config.toml"));
-  const std::string csv = slurp(dir + "/run/progress.csv");
+  const std::string csv = read_file(dir + "/run/progress.csv");
   EXPECT_EQ(csv.rfind("step,wall_s,steps_per_s,episodes,ds_rate,eval_return", 0), 0u);
   EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 3);  // header, 150, 300
 
@@ -42,7 +35,7 @@ TEST(CliTrain, JsonAndRunDirectory) {
   const CommandResult more = run_dsrl("train --out " + dir + "/run --resume --steps 450 --json");
   ASSERT_EQ(more.exit_code, 0) << more.err;
   EXPECT_EQ(nlohmann::json::parse(more.out)["steps"], 450);
-  const std::string resumed = slurp(dir + "/run/progress.csv");
+  const std::string resumed = read_file(dir + "/run/progress.csv");
   EXPECT_EQ(std::count(resumed.begin(), resumed.end(), '\n'), 4);
   std::filesystem::remove_all(dir);
 }
@@ -58,7 +51,7 @@ TEST(CliTrain, ConfigFileAndCommandLinePrecedence) {
       run_dsrl("train --config " + dir + "/sac.toml --steps 200 --out " + dir + "/run --json");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_EQ(nlohmann::json::parse(r.out)["steps"], 200);
-  const std::string resolved = slurp(dir + "/run/config.toml");
+  const std::string resolved = read_file(dir + "/run/config.toml");
   EXPECT_NE(resolved.find("batch = 32"), std::string::npos) << resolved;
   EXPECT_NE(resolved.find("steps = 200"), std::string::npos) << resolved;
   {

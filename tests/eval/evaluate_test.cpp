@@ -9,12 +9,7 @@
 namespace dsrl::eval {
 namespace {
 
-Vector v(std::initializer_list<double> values) {
-  Vector x(static_cast<Eigen::Index>(values.size()));
-  int i = 0;
-  for (double value : values) x[i++] = value;
-  return x;
-}
+Vector v(std::initializer_list<double> values) { return make_vector(values); }
 
 // x_{k+1} = x_k + u_k, |u| <= 1, x0 in [0, 10], target [-0.5, 0.5], wall [3.5, 6.5], T = 8.
 env::Env integrator_env() {

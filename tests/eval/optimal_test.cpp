@@ -7,12 +7,7 @@
 namespace dsrl::eval {
 namespace {
 
-Vector v(std::initializer_list<double> values) {
-  Vector x(static_cast<Eigen::Index>(values.size()));
-  int i = 0;
-  for (double value : values) x[i++] = value;
-  return x;
-}
+Vector v(std::initializer_list<double> values) { return make_vector(values); }
 
 // x' = u, |u| <= 1, dt = 1 (so x_{k+1} = x_k + u_k exactly), x0 uniform in [0, 10], target
 // [-0.5, 0.5]. x_k can be anywhere in [x0 - k, x0 + k], so the target is reachable by step T iff

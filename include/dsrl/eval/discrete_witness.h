@@ -24,6 +24,7 @@
 #include <vector>
 
 #include "dsrl/core/sets.h"
+#include "dsrl/eval/optimal.h"
 #include "dsrl/task/task.h"
 
 namespace dsrl::eval {
@@ -39,12 +40,9 @@ struct DiscreteWitnessConfig {
   void validate() const;
 };
 
-enum class WitnessStatus {
-  witness,      ///< a deadline-safe action sequence was found and replayed
-  unreachable,  ///< certified by the reachability bound (linear plants only)
-  undecided,    ///< neither
-};
-std::string to_string(WitnessStatus status);
+/// witness: a deadline-safe action sequence was found and replayed; unreachable: certified by the
+/// reachability bound (linear plants only); undecided: neither. The same statuses as dsrl optimal's.
+using WitnessStatus = PointStatus;
 
 struct DiscreteWitness {
   Vector initial_state;
