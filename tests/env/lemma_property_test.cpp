@@ -80,7 +80,9 @@ TEST_P(LemmaProperty, DeadlineSafeReturnsReachAndPacOthersReturnFail) {
         EXPECT_NEAR(o.sum, 10.0, 1e-9) << c.task << " T=" << c.deadline << " episode " << episode;
       } else {
         ++other;
-        if (kind == reward::RewardKind::ds_pac) EXPECT_NEAR(o.sum, -10.0, 1e-9);
+        if (kind == reward::RewardKind::ds_pac) {
+          EXPECT_NEAR(o.sum, -10.0, 1e-9);
+        }
       }
     }
   }
