@@ -7,34 +7,34 @@
 #include <span>
 #include <thread>
 
-#include "dsrl/nn/check.h"
+#include "dsrl/core/error.h"
 
 namespace dsrl::agent {
 
 void SacConfig::validate() const {
-  DSRL_CHECK_ARG(!hidden.empty(), "sac: hidden must list at least one layer size");
-  for (int h : hidden) DSRL_CHECK_ARG(h >= 1, "sac: hidden layer sizes must be >= 1, got {}", h);
-  DSRL_CHECK_ARG(batch_size >= 1, "sac: batch must be >= 1, got {}", batch_size);
-  DSRL_CHECK_ARG(buffer_size >= 1, "sac: buffer-size must be >= 1, got {}", buffer_size);
-  DSRL_CHECK_ARG(learning_starts >= 0, "sac: learning-starts must be >= 0, got {}",
+  require(!hidden.empty(), "sac: hidden must list at least one layer size");
+  for (int h : hidden) require(h >= 1, "sac: hidden layer sizes must be >= 1, got {}", h);
+  require(batch_size >= 1, "sac: batch must be >= 1, got {}", batch_size);
+  require(buffer_size >= 1, "sac: buffer-size must be >= 1, got {}", buffer_size);
+  require(learning_starts >= 0, "sac: learning-starts must be >= 0, got {}",
                  learning_starts);
-  DSRL_CHECK_ARG(learning_rate > 0 && std::isfinite(learning_rate),
+  require(learning_rate > 0 && std::isfinite(learning_rate),
                  "sac: learning-rate must be > 0, got {}", learning_rate);
-  DSRL_CHECK_ARG(gamma >= 0 && gamma <= 1, "sac: gamma must be in [0, 1], got {}", gamma);
-  DSRL_CHECK_ARG(tau >= 0 && tau <= 1, "sac: tau must be in [0, 1], got {}", tau);
-  DSRL_CHECK_ARG(train_freq >= 1, "sac: train-freq must be >= 1, got {}", train_freq);
-  DSRL_CHECK_ARG(gradient_steps >= 0, "sac: gradient-steps must be >= 0, got {}", gradient_steps);
-  DSRL_CHECK_ARG(initial_ent_coef > 0 && std::isfinite(initial_ent_coef),
+  require(gamma >= 0 && gamma <= 1, "sac: gamma must be in [0, 1], got {}", gamma);
+  require(tau >= 0 && tau <= 1, "sac: tau must be in [0, 1], got {}", tau);
+  require(train_freq >= 1, "sac: train-freq must be >= 1, got {}", train_freq);
+  require(gradient_steps >= 0, "sac: gradient-steps must be >= 0, got {}", gradient_steps);
+  require(initial_ent_coef > 0 && std::isfinite(initial_ent_coef),
                  "sac: ent-coef must be > 0, got {}", initial_ent_coef);
-  DSRL_CHECK_ARG(!target_entropy || std::isfinite(*target_entropy),
+  require(!target_entropy || std::isfinite(*target_entropy),
                  "sac: target-entropy must be finite");
-  DSRL_CHECK_ARG(threads == 1 || threads == 2, "sac: threads must be 1 or 2, got {}", threads);
+  require(threads == 1 || threads == 2, "sac: threads must be 1 or 2, got {}", threads);
 }
 
 ReplayBuffer::ReplayBuffer(int obs_dim, int act_dim, std::int64_t capacity) : capacity_(capacity) {
-  DSRL_CHECK_ARG(obs_dim >= 1 && act_dim >= 1,
+  require(obs_dim >= 1 && act_dim >= 1,
                  "ReplayBuffer: dimensions must be >= 1, got {} and {}", obs_dim, act_dim);
-  DSRL_CHECK_ARG(capacity >= 1, "ReplayBuffer: capacity must be >= 1, got {}", capacity);
+  require(capacity >= 1, "ReplayBuffer: capacity must be >= 1, got {}", capacity);
   // Left uninitialised on purpose: pages of a large buffer are touched only once used.
   obs_.resize(obs_dim, capacity);
   act_.resize(act_dim, capacity);
@@ -46,7 +46,7 @@ ReplayBuffer::ReplayBuffer(int obs_dim, int act_dim, std::int64_t capacity) : ca
 void ReplayBuffer::add(const Eigen::Ref<const Eigen::VectorXf>& obs,
                        const Eigen::Ref<const Eigen::VectorXf>& action, float reward,
                        const Eigen::Ref<const Eigen::VectorXf>& next_obs, bool terminated) {
-  DSRL_CHECK_ARG(
+  require(
       obs.size() == obs_.rows() && next_obs.size() == obs_.rows() && action.size() == act_.rows(),
       "ReplayBuffer::add: expected observations of {} and actions of {} entries", obs_.rows(),
       act_.rows());
@@ -60,7 +60,7 @@ void ReplayBuffer::add(const Eigen::Ref<const Eigen::VectorXf>& obs,
 }
 
 void ReplayBuffer::set_size_position(std::int64_t size, std::int64_t position) {
-  DSRL_CHECK_ARG(size >= 0 && size <= capacity_ && position >= 0 && position < capacity_ &&
+  require(size >= 0 && size <= capacity_ && position >= 0 && position < capacity_ &&
                      (size == capacity_ || position == size),
                  "ReplayBuffer: size {} / position {} do not fit capacity {}", size, position,
                  capacity_);
@@ -165,7 +165,7 @@ SacAgent::SacAgent(int obs_dim, int act_dim, const SacConfig& config, Rng& rng)
       next_dist_(act_dim, config.batch_size),
       act_batch_(actor_, 1),
       act_dist_(act_dim, 1) {
-  DSRL_CHECK_ARG(obs_dim >= 1 && act_dim >= 1, "SacAgent: dimensions must be >= 1, got {} and {}",
+  require(obs_dim >= 1 && act_dim >= 1, "SacAgent: dimensions must be >= 1, got {} and {}",
                  obs_dim, act_dim);
   // SB3 builds actor then critic (each critic in turn), the targets being copies of the critics.
   actor_.init_default(rng);
@@ -202,7 +202,7 @@ double SacAgent::ent_coef() const { return std::exp(static_cast<double>(log_alph
 
 void SacAgent::act(const Eigen::Ref<const Eigen::VectorXf>& obs, bool deterministic, Rng& rng,
                    Eigen::Ref<Eigen::VectorXf> action) {
-  DSRL_CHECK_ARG(obs.size() == obs_dim_ && action.size() == act_dim_,
+  require(obs.size() == obs_dim_ && action.size() == act_dim_,
                  "SacAgent::act: expected an observation of {} and an action of {} entries, got {} "
                  "and {}",
                  obs_dim_, act_dim_, obs.size(), action.size());
@@ -294,8 +294,8 @@ void SacAgent::critic_pass(int k, bool with_params) {
 }
 
 SacLosses SacAgent::update(const ReplayBuffer& buffer, Rng& rng) {
-  DSRL_CHECK_ARG(buffer.size() > 0, "SacAgent::update: the replay buffer is empty");
-  DSRL_CHECK_ARG(buffer.obs_dim() == obs_dim_ && buffer.act_dim() == act_dim_,
+  require(buffer.size() > 0, "SacAgent::update: the replay buffer is empty");
+  require(buffer.obs_dim() == obs_dim_ && buffer.act_dim() == act_dim_,
                  "SacAgent::update: buffer dimensions {}/{} differ from the agent's {}/{}",
                  buffer.obs_dim(), buffer.act_dim(), obs_dim_, act_dim_);
   const int b = config_.batch_size;

@@ -14,7 +14,6 @@
 #include <vector>
 
 #include "dsrl/core/error.h"
-#include "dsrl/nn/check.h"
 
 namespace dsrl::agent {
 
@@ -334,17 +333,17 @@ void truncate_progress(const std::string& path, std::int64_t step) {
 }  // namespace
 
 void TrainOptions::validate() const {
-  DSRL_CHECK_ARG(steps >= 1, "train: steps must be >= 1, got {}", steps);
-  DSRL_CHECK_ARG(eval_every >= 1, "train: eval-every must be >= 1, got {}", eval_every);
-  DSRL_CHECK_ARG(eval_points >= 1, "train: eval-points must be >= 1, got {}", eval_points);
-  DSRL_CHECK_ARG(!resume || !out_dir.empty(), "train: --resume needs an output directory");
+  require(steps >= 1, "train: steps must be >= 1, got {}", steps);
+  require(eval_every >= 1, "train: eval-every must be >= 1, got {}", eval_every);
+  require(eval_points >= 1, "train: eval-points must be >= 1, got {}", eval_points);
+  require(!resume || !out_dir.empty(), "train: --resume needs an output directory");
 }
 
 TrainResult train_sac(const env::Env& env_in, const SacConfig& config,
                       const TrainOptions& options) {
   options.validate();
   config.validate();
-  DSRL_CHECK_ARG(!env_in.discrete_actions(),
+  require(!env_in.discrete_actions(),
                  "train: SAC needs continuous actions; task '{}' has {} discrete actions",
                  env_in.task().name(), env_in.num_actions());
   const auto t_start = Clock::now();
@@ -535,7 +534,7 @@ TrainResult train_sac(const env::Env& env_in, const SacConfig& config,
 }
 
 Eigen::VectorXf SacPolicy::act(const Eigen::Ref<const Eigen::VectorXf>& obs) const {
-  DSRL_CHECK_ARG(obs.size() == actor.input_size(),
+  require(obs.size() == actor.input_size(),
                  "SacPolicy::act: expected {} observations, got {}", actor.input_size(),
                  obs.size());
   nn::MlpBatch<float> batch(actor, 1);

@@ -4,39 +4,39 @@
 
 #include <cmath>
 
-#include "dsrl/nn/check.h"
+#include "dsrl/core/error.h"
 
 namespace dsrl::nn {
 
 template <class T>
 Adam<T>::Adam(Eigen::Index size, AdamOptions options) : options_(options) {
-  DSRL_CHECK_ARG(size >= 0, "Adam: size must be >= 0, got {}", size);
+  require(size >= 0, "Adam: size must be >= 0, got {}", size);
   set_lr(options.lr);
-  DSRL_CHECK_ARG(options.beta1 >= 0 && options.beta1 < 1, "Adam: beta1 must be in [0, 1), got {}",
+  require(options.beta1 >= 0 && options.beta1 < 1, "Adam: beta1 must be in [0, 1), got {}",
                  options.beta1);
-  DSRL_CHECK_ARG(options.beta2 >= 0 && options.beta2 < 1, "Adam: beta2 must be in [0, 1), got {}",
+  require(options.beta2 >= 0 && options.beta2 < 1, "Adam: beta2 must be in [0, 1), got {}",
                  options.beta2);
-  DSRL_CHECK_ARG(options.eps > 0, "Adam: eps must be > 0, got {}", options.eps);
+  require(options.eps > 0, "Adam: eps must be > 0, got {}", options.eps);
   m_.setZero(size);
   v_.setZero(size);
 }
 
 template <class T>
 void Adam<T>::set_lr(double lr) {
-  DSRL_CHECK_ARG(lr > 0 && std::isfinite(lr), "Adam: learning rate must be > 0, got {}", lr);
+  require(lr > 0 && std::isfinite(lr), "Adam: learning rate must be > 0, got {}", lr);
   options_.lr = lr;
 }
 
 template <class T>
 void Adam<T>::set_steps(std::int64_t steps) {
-  DSRL_CHECK_ARG(steps >= 0, "Adam: step count must be >= 0, got {}", steps);
+  require(steps >= 0, "Adam: step count must be >= 0, got {}", steps);
   steps_ = steps;
 }
 
 template <class T>
 void Adam<T>::step(std::span<T> params, std::span<const T> grad) {
   const auto n = static_cast<std::size_t>(m_.size());
-  DSRL_CHECK_ARG(params.size() == n && grad.size() == n,
+  require(params.size() == n && grad.size() == n,
                  "Adam::step: expected {} parameters and gradients, got {} and {}", n,
                  params.size(), grad.size());
   ++steps_;

@@ -4,19 +4,20 @@
 
 #include <cmath>
 
-#include "dsrl/nn/check.h"
 #include "nn/fused_gemm_internal.h"
+
+#include "dsrl/core/error.h"
 
 namespace dsrl::nn {
 
 template <class T>
 Mlp<T>::Mlp(int input, std::vector<int> hidden, int output, Activation activation)
     : activation_(activation) {
-  DSRL_CHECK_ARG(input >= 1, "Mlp: input size must be >= 1, got {}", input);
-  DSRL_CHECK_ARG(output >= 1, "Mlp: output size must be >= 1, got {}", output);
+  require(input >= 1, "Mlp: input size must be >= 1, got {}", input);
+  require(output >= 1, "Mlp: output size must be >= 1, got {}", output);
   sizes_.push_back(input);
   for (int h : hidden) {
-    DSRL_CHECK_ARG(h >= 1, "Mlp: hidden layer sizes must be >= 1, got {}", h);
+    require(h >= 1, "Mlp: hidden layer sizes must be >= 1, got {}", h);
     sizes_.push_back(h);
   }
   sizes_.push_back(output);
@@ -50,7 +51,7 @@ double Mlp<T>::forward_flops(int batch) const {
 
 template <class T>
 MlpBatch<T>::MlpBatch(const Mlp<T>& net, int batch) : batch_(batch) {
-  DSRL_CHECK_ARG(batch >= 1, "MlpBatch: batch size must be >= 1, got {}", batch);
+  require(batch >= 1, "MlpBatch: batch size must be >= 1, got {}", batch);
   const auto& s = net.sizes();
   for (int size : s) act_.push_back(Matrix::Zero(size, batch));
   for (std::size_t l = 1; l < s.size(); ++l) delta_.push_back(Matrix::Zero(s[l], batch));
@@ -66,7 +67,7 @@ MlpBatch<T>::MlpBatch(const Mlp<T>& net, int batch) : batch_(batch) {
 namespace {
 template <class T>
 void check_shapes(const Mlp<T>& net, const MlpBatch<T>& batch, const char* who) {
-  DSRL_CHECK_ARG(batch.input().rows() == net.input_size() &&
+  require(batch.input().rows() == net.input_size() &&
                      batch.output().rows() == net.output_size() &&
                      static_cast<int>(net.sizes().size()) == net.num_layers() + 1,
                  "{}: the batch buffers were made for another network", who);
@@ -87,7 +88,7 @@ void forward(const Mlp<T>& net, MlpBatch<T>& batch) {
   const Eigen::Index n = batch.batch_;
   for (int l = 0; l < layers; ++l) {
     const Eigen::Index in = net.sizes()[l], out = net.sizes()[l + 1];
-    DSRL_CHECK_ARG(batch.act_[l + 1].rows() == out,
+    require(batch.act_[l + 1].rows() == out,
                    "nn::forward: the batch buffers were made for another network");
     auto& y = batch.act_[l + 1];
     const bool hidden = l + 1 < layers;
@@ -121,7 +122,7 @@ template <class T>
 void backward(const Mlp<T>& net, MlpBatch<T>& batch, T* param_grad, int input_begin,
               int input_end) {
   check_shapes(net, batch, "nn::backward");
-  DSRL_CHECK_ARG(0 <= input_begin && input_begin <= input_end && input_end <= net.input_size(),
+  require(0 <= input_begin && input_begin <= input_end && input_end <= net.input_size(),
                  "nn::backward: input rows [{}, {}) outside [0, {})", input_begin, input_end,
                  net.input_size());
   const bool want_input = input_end > input_begin;
@@ -187,9 +188,9 @@ void backward(const Mlp<T>& net, MlpBatch<T>& batch, T* param_grad, int input_be
 
 template <class T>
 void polyak_update(std::span<T> target, std::span<const T> source, T tau) {
-  DSRL_CHECK_ARG(target.size() == source.size(), "polyak_update: sizes differ ({} vs {})",
+  require(target.size() == source.size(), "polyak_update: sizes differ ({} vs {})",
                  target.size(), source.size());
-  DSRL_CHECK_ARG(tau >= T(0) && tau <= T(1), "polyak_update: tau must be in [0, 1], got {}", tau);
+  require(tau >= T(0) && tau <= T(1), "polyak_update: tau must be in [0, 1], got {}", tau);
   using Array = Eigen::Array<T, Eigen::Dynamic, 1>;
   Eigen::Map<Array> t(target.data(), static_cast<Eigen::Index>(target.size()));
   Eigen::Map<const Array> s(source.data(), static_cast<Eigen::Index>(source.size()));

@@ -5,7 +5,7 @@
 #include <cmath>
 #include <numbers>
 
-#include "dsrl/nn/check.h"
+#include "dsrl/core/error.h"
 
 namespace dsrl::nn {
 
@@ -16,9 +16,9 @@ constexpr double kSquashEps = 1e-6;  // SB3's epsilon inside log(1 - tanh(u)^2 +
 template <class T>
 SquashedGaussian<T>::SquashedGaussian(int action_dim, int batch, SquashedGaussianOptions options)
     : action_dim_(action_dim), batch_(batch) {
-  DSRL_CHECK_ARG(action_dim >= 1, "SquashedGaussian: action_dim must be >= 1, got {}", action_dim);
-  DSRL_CHECK_ARG(batch >= 1, "SquashedGaussian: batch must be >= 1, got {}", batch);
-  DSRL_CHECK_ARG(options.log_std_min <= options.log_std_max,
+  require(action_dim >= 1, "SquashedGaussian: action_dim must be >= 1, got {}", action_dim);
+  require(batch >= 1, "SquashedGaussian: batch must be >= 1, got {}", batch);
+  require(options.log_std_min <= options.log_std_max,
                  "SquashedGaussian: log_std_min {} > log_std_max {}", options.log_std_min,
                  options.log_std_max);
   log_std_min_ = static_cast<T>(options.log_std_min);
@@ -29,10 +29,10 @@ SquashedGaussian<T>::SquashedGaussian(int action_dim, int batch, SquashedGaussia
 
 template <class T>
 void SquashedGaussian<T>::sample(const Matrix& head, const Matrix& noise) {
-  DSRL_CHECK_ARG(head.rows() == 2 * action_dim_ && head.cols() == batch_,
+  require(head.rows() == 2 * action_dim_ && head.cols() == batch_,
                  "SquashedGaussian::sample: head is {}x{}, expected {}x{}", head.rows(),
                  head.cols(), 2 * action_dim_, batch_);
-  DSRL_CHECK_ARG(noise.rows() == action_dim_ && noise.cols() == batch_,
+  require(noise.rows() == action_dim_ && noise.cols() == batch_,
                  "SquashedGaussian::sample: noise is {}x{}, expected {}x{}", noise.rows(),
                  noise.cols(), action_dim_, batch_);
   const int a = action_dim_;
@@ -53,12 +53,12 @@ void SquashedGaussian<T>::sample(const Matrix& head, const Matrix& noise) {
 template <class T>
 void SquashedGaussian<T>::backward(const Matrix* d_action, const Vector& d_log_prob,
                                    Matrix& d_head) const {
-  DSRL_CHECK_ARG(d_log_prob.size() == batch_,
+  require(d_log_prob.size() == batch_,
                  "SquashedGaussian::backward: d_log_prob has {} values, expected {}",
                  d_log_prob.size(), batch_);
-  DSRL_CHECK_ARG(d_head.rows() == 2 * action_dim_ && d_head.cols() == batch_,
+  require(d_head.rows() == 2 * action_dim_ && d_head.cols() == batch_,
                  "SquashedGaussian::backward: d_head has the wrong shape");
-  DSRL_CHECK_ARG(
+  require(
       d_action == nullptr || (d_action->rows() == action_dim_ && d_action->cols() == batch_),
       "SquashedGaussian::backward: d_action has the wrong shape");
   const int a = action_dim_;
@@ -77,7 +77,7 @@ void SquashedGaussian<T>::backward(const Matrix* d_action, const Vector& d_log_p
 template <class T>
 void SquashedGaussian<T>::mean_action(const Eigen::Ref<const Matrix>& head,
                                       Eigen::Ref<Matrix> action) {
-  DSRL_CHECK_ARG(
+  require(
       head.rows() % 2 == 0 && action.rows() * 2 == head.rows() && action.cols() == head.cols(),
       "SquashedGaussian::mean_action: head {}x{} and action {}x{} do not match", head.rows(),
       head.cols(), action.rows(), action.cols());
