@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "dsrl/core/error.h"
+#include "integrator_task.h"
 
 namespace dsrl::eval {
 namespace {
@@ -13,19 +14,10 @@ Vector v(std::initializer_list<double> values) { return make_vector(values); }
 
 // x_{k+1} = x_k + u_k, |u| <= 1, x0 in [0, 10], target [-0.5, 0.5], wall [3.5, 6.5], T = 8.
 env::Env integrator_env() {
-  task::TaskDefinition d;
-  d.name = "integrator";
-  d.plant = std::make_unique<plant::LinearPlant>(Matrix::Zero(1, 1), Matrix::Ones(1, 1), 1.0,
-                                                 plant::LinearPlant::Time::continuous);
-  d.actions = task::ActionSpace::box(v({-1}), v({1}));
-  d.initial = Box(v({0}), v({10}));
-  d.target = Region(Ball(v({0}), 0.5));
-  d.unsafe.emplace_back(Ball(v({5}), 1.5));
-  d.deadline = 8;
   env::EnvConfig config;
   config.reward = reward::RewardKind::ds;
   config.observation = env::ObservationKind::plain;
-  return env::Env(task::Task(std::move(d)), config);
+  return env::Env(testing::integrator_task(8, true), config);
 }
 
 // Full speed towards the target whatever it sees.

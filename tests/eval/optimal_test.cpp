@@ -3,29 +3,14 @@
 #include <gtest/gtest.h>
 
 #include "dsrl/core/error.h"
+#include "integrator_task.h"
 
 namespace dsrl::eval {
 namespace {
 
 Vector v(std::initializer_list<double> values) { return make_vector(values); }
 
-// x' = u, |u| <= 1, dt = 1 (so x_{k+1} = x_k + u_k exactly), x0 uniform in [0, 10], target
-// [-0.5, 0.5]. x_k can be anywhere in [x0 - k, x0 + k], so the target is reachable by step T iff
-// x0 <= T + 0.5.
-task::Task integrator(int deadline, bool wall) {
-  task::TaskDefinition d;
-  d.name = "integrator";
-  d.plant = std::make_unique<plant::LinearPlant>(Matrix::Zero(1, 1), Matrix::Ones(1, 1), 1.0,
-                                                 plant::LinearPlant::Time::continuous);
-  d.actions = task::ActionSpace::box(v({-1}), v({1}));
-  d.initial = Box(v({0}), v({10}));
-  d.target = Region(Ball(v({0}), 0.5));
-  // A wall [3.5, 6.5], wider than one step can jump: from x0 >= 4.5 every first step lands in it
-  // or beyond it, and from beyond it the target cannot be reached. The relaxation ignores it.
-  if (wall) d.unsafe.emplace_back(Ball(v({5}), 1.5));
-  d.deadline = deadline;
-  return task::Task(std::move(d));
-}
+task::Task integrator(int deadline, bool wall) { return testing::integrator_task(deadline, wall); }
 
 TEST(Replay, FollowsEnvironmentSemantics) {
   const task::Task t = integrator(3, true);
