@@ -9,6 +9,7 @@
 #include <exception>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <functional>
 #include <map>
 #include <mutex>
@@ -81,9 +82,9 @@ nlohmann::json run_identity(const env::Env& env, const Cell& cell) {
           {"reward_parameters", {p.reach_reward, p.fail_reward, p.unsafe_weight, p.unsafe_margin}}};
 }
 
-void write_config(const std::string& dir, const Cell& cell, const agent::SacConfig& sac,
-                  const agent::TrainOptions& train) {
-  std::ofstream out(dir + "/config.toml", std::ios::trunc);
+std::string config_text(const std::string& dir, const Cell& cell, const agent::SacConfig& sac,
+                        const agent::TrainOptions& train) {
+  std::ostringstream out;
   std::string hidden;
   for (int h : sac.hidden) hidden += (hidden.empty() ? "" : ",") + std::to_string(h);
   out << "# written by dsrl reproduce; rerun with: dsrl train --config " << dir << "/config.toml\n"
@@ -91,10 +92,11 @@ void write_config(const std::string& dir, const Cell& cell, const agent::SacConf
                      cell.deadline, cell.reward, cell.observation)
       << fmt::format("steps = {}\nseed = {}\nout = \"{}\"\nhidden = \"{}\"\nbatch = {}\n",
                      train.steps, train.seed, dir, hidden, sac.batch_size)
-      << fmt::format("buffer-size = {}\nlearning-starts = {}\ngamma = {}\n", sac.buffer_size,
-                     sac.learning_starts, sac.gamma)
+      << fmt::format("buffer-size = {}\nlearning-starts = {}\nlr = {}\ngamma = {}\n",
+                     sac.buffer_size, sac.learning_starts, sac.learning_rate, sac.gamma)
       << fmt::format("eval-every = {}\neval-points = {}\neval-seed = {}\n", train.eval_every,
                      train.eval_points, train.eval_seed);
+  return out.str();
 }
 
 // Wall seconds of training, from the last progress.csv row.
@@ -112,8 +114,13 @@ double training_seconds(const std::string& dir) {
   }
 }
 
-bool finished(const std::string& dir, std::int64_t steps) {
+// A run counts as finished only if it trained to `steps` with exactly the configuration asked for
+// now; a run left by another budget is retrained rather than passed off as this one.
+bool finished(const std::string& dir, std::int64_t steps, const std::string& config) {
   if (!std::filesystem::exists(dir + "/policy.dsrl")) return false;
+  std::ifstream in(dir + "/config.toml");
+  const std::string on_disk((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  if (on_disk != config) return false;
   try {
     return eval::describe_run(dir).step == steps;
   } catch (const Error&) {
@@ -127,35 +134,37 @@ RunRow train_and_evaluate(const ReproduceOptions& o, const Cell& cell, std::uint
   row.seed = seed;
   row.dir = o.out + "/runs/" + run_name(cell, seed);
   const std::int64_t steps = steps_for(o, cell);
-  if (finished(row.dir, steps)) {
+  env::EnvConfig config;
+  config.reward = reward::parse_reward_kind(cell.reward);
+  config.observation = env::parse_observation_kind(cell.observation);
+  config.deadline = cell.deadline;
+  const env::Env env(task::builtin_task(cell.task), config);
+  agent::SacConfig sac;
+  sac.hidden = o.budget.hidden;
+  sac.batch_size = o.budget.batch;
+  sac.learning_rate = o.budget.learning_rate;
+  sac.buffer_size = std::min<std::int64_t>(steps, 1'000'000);
+  sac.learning_starts = o.budget.learning_starts;
+  sac.gamma = env.default_gamma();
+  sac.threads = 1;
+  agent::TrainOptions train;
+  train.steps = steps;
+  train.eval_every = std::min(o.budget.eval_every, steps);
+  train.eval_points = o.budget.curve_points;
+  train.seed = seed;
+  // The curve's states differ from the test states, so the table's number is not measured on
+  // states the training run was watched on.
+  train.eval_seed = o.eval_seed + 1;
+  train.out_dir = row.dir;
+  train.progress_line = 0;
+  train.identity = run_identity(env, cell);
+  const std::string config_toml = config_text(row.dir, cell, sac, train);
+  if (finished(row.dir, steps, config_toml)) {
     row.reused = true;
   } else {
-    env::EnvConfig config;
-    config.reward = reward::parse_reward_kind(cell.reward);
-    config.observation = env::parse_observation_kind(cell.observation);
-    config.deadline = cell.deadline;
-    const env::Env env(task::builtin_task(cell.task), config);
-    agent::SacConfig sac;
-    sac.hidden = o.budget.hidden;
-    sac.batch_size = o.budget.batch;
-    sac.buffer_size = std::min<std::int64_t>(steps, 1'000'000);
-    sac.learning_starts = o.budget.learning_starts;
-    sac.gamma = env.default_gamma();
-    sac.threads = 1;
-    agent::TrainOptions train;
-    train.steps = steps;
-    train.eval_every = std::min(o.budget.eval_every, steps);
-    train.eval_points = o.budget.curve_points;
-    train.seed = seed;
-    // The curve's states differ from the test states, so the table's number is not measured on
-    // states the training run was watched on.
-    train.eval_seed = o.eval_seed + 1;
-    train.out_dir = row.dir;
-    train.progress_line = 0;
-    train.identity = run_identity(env, cell);
     std::filesystem::remove_all(row.dir);
     std::filesystem::create_directories(row.dir);
-    write_config(row.dir, cell, sac, train);
+    std::ofstream(row.dir + "/config.toml", std::ios::trunc) << config_toml;
     agent::train_sac(env, sac, train);
   }
   row.train_seconds = training_seconds(row.dir);
@@ -233,9 +242,13 @@ Budget budget_by_name(std::string_view name) {
     b.optimal_budget.max_iterations = 30;
     b.optimal_budget.max_starts = 3;
   } else if (name == "quick") {
-    b.dcmotor_steps = 60'000;
-    b.attitude_steps = 60'000;
+    // Tuned on the DC motor at T = 15, 20 (docs/RESULTS.md): batch 64 costs a quarter of batch 256
+    // per update and, with lr 1e-3, learns as fast per step, so 150k steps fit the time limit.
+    b.dcmotor_steps = 150'000;
+    b.attitude_steps = 150'000;
     b.hidden = {64, 64};
+    b.batch = 64;
+    b.learning_rate = 1e-3;
     b.eval_every = 1000;
     b.curve_points = 100;
     b.eval_points = 1000;
@@ -435,13 +448,14 @@ std::string table_markdown(int table, const ReproduceOptions& o, const Reproduce
   md << fmt::format("## Table {}: deadline-safe rate (%), {}\n\n", t1 ? "I" : "II",
                     t1 ? "DC motor position, reach-avoid" : "attitude control, reach (R) and reach-avoid (A)");
   md << fmt::format(
-      "Budget `{}`: {} steps per run, hidden {}, batch {}; {} seed(s) per cell; each run "
+      "Budget `{}`: {} steps per run, hidden {}, batch {}, lr {}; {} seed(s) per cell; each run "
       "evaluated on the same {} test states (seed {}); CI95 is Wilson's. P* is bracketed on the "
       "first states of that same set.\n\n",
       o.budget.name,
       o.steps ? std::to_string(*o.steps)
               : std::to_string(t1 ? o.budget.dcmotor_steps : o.budget.attitude_steps),
-      fmt::join(o.budget.hidden, "-"), o.budget.batch, o.seeds, o.budget.eval_points,
+      fmt::join(o.budget.hidden, "-"), o.budget.batch, o.budget.learning_rate, o.seeds,
+      o.budget.eval_points,
       o.eval_seed);
   // The paper's layout: one row per kind, ours and the paper's, T x reward columns.
   md << "| | T=15 DS | STL | DIS | T=20 DS | STL | DIS | T=30 DS | STL | DIS |\n";

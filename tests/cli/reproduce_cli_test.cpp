@@ -46,6 +46,24 @@ TEST(ReproduceCli, Table1TinyBudgetEndToEnd) {
   ASSERT_EQ(again.exit_code, 0) << again.err;
   EXPECT_EQ(nlohmann::json::parse(again.out).at("rows"), j.at("rows"));
 
+  // A run whose config.toml differs from the budget's (here: another learning rate) is retrained,
+  // not passed off as this budget's.
+  const std::string run = dir + "/runs/dcmotor-T15-ds-rmdp-s0";
+  const std::string config = read_file(run + "/config.toml");
+  const auto lr = config.find("\nlr = ");
+  ASSERT_NE(lr, std::string::npos) << config;
+  std::ofstream(run + "/config.toml", std::ios::trunc)
+      << config.substr(0, lr) << "\nlr = 0.5" << config.substr(config.find('\n', lr + 1));
+  const CommandResult changed = run_dsrl(
+      "reproduce table1 --budget tiny --seeds 1 --jobs 1 --steps 200 --no-plot --out " + dir);
+  ASSERT_EQ(changed.exit_code, 0) << changed.err;
+  std::size_t reused = 0;
+  for (auto at = changed.err.find("(reused)"); at != std::string::npos;
+       at = changed.err.find("(reused)", at + 1))
+    ++reused;
+  EXPECT_EQ(reused, 8u) << changed.err;
+  EXPECT_EQ(read_file(run + "/config.toml"), config);
+
   const CommandResult plot = run_dsrl("plot " + dir + " --out " + dir + "/plots --json");
   ASSERT_EQ(plot.exit_code, 0) << plot.err;
   EXPECT_TRUE(std::filesystem::exists(dir + "/plots/dcmotor-curves.png"));

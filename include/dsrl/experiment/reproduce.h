@@ -22,6 +22,7 @@ struct Budget {
   std::int64_t attitude_steps = 0;
   std::vector<int> hidden;
   int batch = 256;
+  double learning_rate = 3e-4;  ///< Adam, for actor, critics and entropy coefficient
   std::int64_t learning_starts = 100;
   std::int64_t eval_every = 1000;  ///< a training-curve row every this many steps
   int curve_points = 100;          ///< initial states of each training-curve row
