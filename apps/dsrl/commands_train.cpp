@@ -30,6 +30,7 @@ struct TrainSettings {
   std::int64_t steps = 100'000;
   std::uint64_t seed = 0, eval_seed = 1'000'003;
   std::int64_t eval_every = 5'000;
+  std::int64_t checkpoint_every = 0;
   int eval_points = 20;
   int episodes = 0;
   int threads = 1;
@@ -190,6 +191,7 @@ void run_train(TrainSettings& o, std::map<std::string, Key>& keys) {
   agent::TrainOptions options;
   options.steps = o.steps;
   options.eval_every = o.eval_every;
+  options.checkpoint_every = o.checkpoint_every;
   options.eval_points = o.eval_points;
   options.seed = o.seed;
   options.eval_seed = o.eval_seed;
@@ -230,6 +232,7 @@ void run_train(TrainSettings& o, std::map<std::string, Key>& keys) {
                 {"wall_s", r.wall_s},
                 {"eval_s", r.eval_s},
                 {"checkpoint_s", r.checkpoint_s},
+                {"checkpoints", r.checkpoints},
                 {"steps_per_s", r.steps_per_s},
                 {"train_steps_per_s", r.train_steps_per_s},
                 {"final_ds_rate", r.final_ds_rate},
@@ -281,8 +284,9 @@ void add_train(CLI::App& app) {
   add("ent-coef", o->sac.initial_ent_coef, "Initial entropy coefficient");
   flag("fixed-ent-coef", o->fixed_ent_coef, "Keep the entropy coefficient at --ent-coef");
   add("target-entropy", o->target_entropy, "Target entropy (default: -dim(A))");
-  add("eval-every", o->eval_every,
-      "Steps between evaluations (each writes a row and a checkpoint)");
+  add("eval-every", o->eval_every, "Steps between evaluations (each writes a progress row)");
+  add("checkpoint-every", o->checkpoint_every,
+      "Steps between checkpoints (at the next evaluation; 0: at every one; always at the end)");
   add("eval-points", o->eval_points, "Initial states of the evaluation");
   add("eval-seed", o->eval_seed, "Seed of the evaluation's initial states");
   add("threads", o->threads, "Threads per update (1 or 2; results do not depend on it)");

@@ -8,6 +8,7 @@
 #include <thread>
 
 #include "dsrl/core/error.h"
+#include "dsrl/nn/denormals.h"
 
 namespace dsrl::agent {
 
@@ -93,6 +94,7 @@ struct SacAgent::Parallel {
     finished.wait(lock, [this] { return completed == posted; });
   }
   void loop() {
+    const nn::ScopedFlushDenormals flush;  // this thread does network work only
     std::int64_t seen = 0;
     for (;;) {
       bool with_params = false;
@@ -298,6 +300,7 @@ SacLosses SacAgent::update(const ReplayBuffer& buffer, Rng& rng) {
   require(buffer.obs_dim() == obs_dim_ && buffer.act_dim() == act_dim_,
                  "SacAgent::update: buffer dimensions {}/{} differ from the agent's {}/{}",
                  buffer.obs_dim(), buffer.act_dim(), obs_dim_, act_dim_);
+  const nn::ScopedFlushDenormals flush;
   const int b = config_.batch_size;
   const float inv_b = 1.0f / static_cast<float>(b);
   auto both = [this](Phase phase, bool flag) {

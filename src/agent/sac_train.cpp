@@ -335,6 +335,7 @@ void truncate_progress(const std::string& path, std::int64_t step) {
 void TrainOptions::validate() const {
   require(steps >= 1, "train: steps must be >= 1, got {}", steps);
   require(eval_every >= 1, "train: eval-every must be >= 1, got {}", eval_every);
+  require(checkpoint_every >= 0, "train: checkpoint-every must be >= 0, got {}", checkpoint_every);
   require(eval_points >= 1, "train: eval-points must be >= 1, got {}", eval_points);
   require(!resume || !out_dir.empty(), "train: --resume needs an output directory");
 }
@@ -424,6 +425,8 @@ TrainResult train_sac(const env::Env& env_in, const SacConfig& config,
   auto wall_now = [&] { return wall_before + seconds_since(t_start); };
   double last_row_wall = s.wall_s;
   std::int64_t last_row_step = s.t;
+  std::int64_t last_checkpoint_step = s.t;
+  std::int64_t checkpoints_written = 0;
   double last_ds = std::numeric_limits<double>::quiet_NaN(), last_return = last_ds;
   auto last_line = Clock::now();
 
@@ -500,7 +503,11 @@ TrainResult train_sac(const env::Env& env_in, const SacConfig& config,
       win = Window{};
       last_row_wall = now;
       last_row_step = s.t;
-      if (write_files && options.checkpoints) {
+      const bool checkpoint_due = options.checkpoint_every == 0 || s.t == options.steps ||
+                                  s.t - last_checkpoint_step >= options.checkpoint_every;
+      if (write_files && options.checkpoints && checkpoint_due) {
+        last_checkpoint_step = s.t;
+        ++checkpoints_written;
         const auto t_ckpt = Clock::now();
         s.wall_s = wall_now();
         save_checkpoint(ckpt_path, agent, buffer, s, identity);
@@ -526,6 +533,7 @@ TrainResult train_sac(const env::Env& env_in, const SacConfig& config,
   result.wall_s = s.wall_s;
   result.eval_s = s.eval_s;
   result.checkpoint_s = s.checkpoint_s;
+  result.checkpoints = checkpoints_written;
   result.steps_per_s = s.t / std::max(s.wall_s, 1e-9);
   result.train_steps_per_s = s.t / std::max(s.wall_s - s.eval_s - s.checkpoint_s, 1e-9);
   result.final_ds_rate = last_ds;

@@ -94,8 +94,8 @@ std::string config_text(const std::string& dir, const Cell& cell, const agent::S
                      train.steps, train.seed, dir, hidden, sac.batch_size)
       << fmt::format("buffer-size = {}\nlearning-starts = {}\nlr = {}\ngamma = {}\n",
                      sac.buffer_size, sac.learning_starts, sac.learning_rate, sac.gamma)
-      << fmt::format("eval-every = {}\neval-points = {}\neval-seed = {}\n", train.eval_every,
-                     train.eval_points, train.eval_seed);
+      << fmt::format("eval-every = {}\ncheckpoint-every = {}\neval-points = {}\neval-seed = {}\n",
+                     train.eval_every, train.checkpoint_every, train.eval_points, train.eval_seed);
   return out.str();
 }
 
@@ -150,6 +150,7 @@ RunRow train_and_evaluate(const ReproduceOptions& o, const Cell& cell, std::uint
   agent::TrainOptions train;
   train.steps = steps;
   train.eval_every = std::min(o.budget.eval_every, steps);
+  train.checkpoint_every = o.budget.checkpoint_every;
   train.eval_points = o.budget.curve_points;
   train.seed = seed;
   // The curve's states differ from the test states, so the table's number is not measured on
@@ -243,12 +244,14 @@ Budget budget_by_name(std::string_view name) {
     b.optimal_budget.max_starts = 3;
   } else if (name == "quick") {
     // Tuned on the DC motor at T = 15, 20 (docs/RESULTS.md): batch 64 costs a quarter of batch 256
-    // per update and, with lr 1e-3, learns as fast per step, so 150k steps fit the time limit.
+    // per update and, with lr 1e-3, learns as fast per step, so 150k steps fit Table I's 20 minutes
+    // and 300k steps (a third of the paper's 1M) Table II's 60.
     b.dcmotor_steps = 150'000;
-    b.attitude_steps = 150'000;
+    b.attitude_steps = 300'000;
     b.hidden = {64, 64};
     b.batch = 64;
     b.learning_rate = 1e-3;
+    b.checkpoint_every = 25'000;
     b.eval_every = 1000;
     b.curve_points = 100;
     b.eval_points = 1000;
@@ -261,6 +264,7 @@ Budget budget_by_name(std::string_view name) {
     b.attitude_steps = 1'000'000;
     b.hidden = {256, 256};
     b.eval_every = 5000;
+    b.checkpoint_every = 50'000;
     b.curve_points = 1000;
     b.eval_points = 1000;
     b.optimal_points_linear = 1000;

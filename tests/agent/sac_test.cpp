@@ -228,6 +228,30 @@ TEST(TrainSac, ResumeGivesTheRowsOfTheUninterruptedRun) {
   std::filesystem::remove_all(part);
 }
 
+TEST(TrainSac, SparseCheckpointsKeepResumeExact) {
+  const env::Env env = pendulum();
+  const SacConfig c = small_config();
+  const std::string full = temp_dir("sparse-full"), part = temp_dir("sparse-part");
+  TrainOptions o = quick_options(full, 700);
+  o.eval_every = 100;
+  o.checkpoint_every = 250;  // rows every 100 steps, checkpoints at 300 and 600, and at the end
+  EXPECT_EQ(train_sac(env, c, o).checkpoints, 3);
+  EXPECT_EQ(load_sac_policy(full + "/policy.dsrl").meta["step"], 700);
+  o.out_dir = part;
+  o.steps = 500;  // ends between two checkpoints: the last one is still written
+  EXPECT_EQ(train_sac(env, c, o).checkpoints, 2);
+  EXPECT_EQ(load_sac_policy(part + "/policy.dsrl").meta["step"], 500);
+  o.steps = 700;
+  o.resume = true;
+  train_sac(env, c, o);
+  EXPECT_EQ(without_timing(slurp(full + "/progress.csv")),
+            without_timing(slurp(part + "/progress.csv")));
+  o.checkpoint_every = -1;
+  EXPECT_THROW(train_sac(env, c, o), InvalidArgument);
+  std::filesystem::remove_all(full);
+  std::filesystem::remove_all(part);
+}
+
 TEST(TrainSac, RefusesCorruptAndForeignCheckpoints) {
   const env::Env env = pendulum();
   const SacConfig c = small_config();

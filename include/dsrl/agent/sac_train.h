@@ -21,8 +21,11 @@ namespace dsrl::agent {
 
 struct TrainOptions {
   std::int64_t steps = 10'000;
-  std::int64_t eval_every =
-      1'000;             ///< a row (and checkpoint) every this many steps, and at the end
+  std::int64_t eval_every = 1'000;  ///< a progress row every this many steps, and at the end
+  /// A checkpoint at the first row at least this many steps after the last one, and at the end;
+  /// 0 writes one at every row. A checkpoint holds the replay buffer (tens of MB), so writing one
+  /// every 1000 steps can take as long as the training itself.
+  std::int64_t checkpoint_every = 0;
   int eval_points = 20;  ///< initial states of the evaluation, drawn once
   std::uint64_t seed = 0;
   std::uint64_t eval_seed = 1'000'003;
@@ -46,6 +49,7 @@ struct TrainResult {
   double wall_s = 0.0;             ///< everything, from the first step of the run (resumes add up)
   double eval_s = 0.0;             ///< of which evaluation
   double checkpoint_s = 0.0;       ///< of which checkpoint writing
+  std::int64_t checkpoints = 0;    ///< checkpoints written by this call
   double steps_per_s = 0.0;        ///< steps / wall_s
   double train_steps_per_s = 0.0;  ///< steps / (wall_s - eval_s - checkpoint_s)
   double final_ds_rate = 0.0;

@@ -25,6 +25,7 @@ struct Budget {
   double learning_rate = 3e-4;  ///< Adam, for actor, critics and entropy coefficient
   std::int64_t learning_starts = 100;
   std::int64_t eval_every = 1000;  ///< a training-curve row every this many steps
+  std::int64_t checkpoint_every = 0;  ///< see agent::TrainOptions::checkpoint_every
   int curve_points = 100;          ///< initial states of each training-curve row
   int eval_points = 1000;          ///< initial states of the final evaluation (the paper's 1000)
   int optimal_points_linear = 1000;
