@@ -100,6 +100,7 @@ struct EvalOptions {
   std::uint64_t seed = 0;
   int threads = 1;
   std::string interval = "wilson";
+  std::string episodes_csv;
   bool json = false;
 };
 
@@ -109,8 +110,15 @@ void run_eval(const EvalOptions& o) {
   config.seed = o.seed;
   config.threads = o.threads;
   config.interval = eval::parse_interval_method(o.interval);
+  config.keep_episodes = !o.episodes_csv.empty();
   const auto start = std::chrono::steady_clock::now();
   const eval::RunEvaluation e = eval::evaluate_run(o.run, config);
+  if (config.keep_episodes) {
+    std::ofstream out(o.episodes_csv, std::ios::trunc);
+    if (!out) throw Error(fmt::format("--episodes {}: cannot write", o.episodes_csv));
+    eval::write_episodes_csv(out, e.states, e.result.episodes);
+    if (!out) throw Error(fmt::format("--episodes {}: writing failed", o.episodes_csv));
+  }
   const double seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   nlohmann::json j = eval::to_json(e.result, config);
@@ -153,6 +161,8 @@ void add_eval(CLI::App& app) {
       ->check(CLI::PositiveNumber);
   cmd->add_option("--interval", options->interval, "wilson or clopper-pearson (95 %)")
       ->capture_default_str();
+  cmd->add_option("--episodes", options->episodes_csv,
+                  "CSV file: one row per initial state with its outcome and steps");
   cmd->add_flag("--json", options->json, "Print one JSON object");
   cmd->callback([options]() { run_eval(*options); });
 }

@@ -3,6 +3,7 @@
 
 #include <fmt/format.h>
 
+#include <cmath>
 #include <cstdint>
 #include <fstream>
 #include <optional>
@@ -26,6 +27,7 @@ struct TableOptions {
   std::uint64_t seed = 0;
   std::string obs;
   std::int64_t steps = 0;
+  std::string deadlines;
   bool no_plot = false;
   bool json = false;
 };
@@ -40,6 +42,13 @@ void run_table(int table, const TableOptions& t) {
   o.seed = t.seed;
   if (!t.obs.empty()) o.observation = t.obs;
   if (t.steps > 0) o.steps = t.steps;
+  if (!t.deadlines.empty()) {
+    for (double d : parse_number_list(t.deadlines, "--deadlines")) {
+      require(d == std::floor(d) && std::abs(d) < 1e6,
+              fmt::format("--deadlines: {} is not a whole number", d));
+      o.deadlines.push_back(static_cast<int>(d));
+    }
+  }
   o.plot = !t.no_plot;
   o.progress = !t.json;
   const experiment::ReproduceResult r = experiment::reproduce_table(o);
@@ -93,6 +102,7 @@ void add_table(CLI::App* reproduce, int table) {
                   "baselines, as the paper)");
   cmd->add_option("--steps", t->steps, "Training steps per run (overrides the budget)")
       ->check(CLI::PositiveNumber);
+  cmd->add_option("--deadlines", t->deadlines, "Only these of the deadlines 15,20,30 (e.g. 15)");
   cmd->add_flag("--no-plot", t->no_plot, "Skip the figures");
   cmd->add_flag("--json", t->json, "Print one JSON object (rows, optimal)");
   cmd->callback([t, table]() { run_table(table, *t); });

@@ -119,14 +119,11 @@ EvaluationResult evaluate_states(const env::Env& prototype, const PolicyFactory&
       ++r.reached;
       reach_steps += *e.reach_step;
     }
-    if (e.deadline_safe) {
-      ++r.deadline_safe;
-    } else if (e.collision_step) {
-      ++r.collided;
-    } else if (e.failure_step) {
-      ++r.failed;
-    } else {
-      ++r.missed;
+    switch (classify(e)) {
+      case Outcome::deadline_safe: ++r.deadline_safe; break;
+      case Outcome::collision: ++r.collided; break;
+      case Outcome::failure: ++r.failed; break;
+      case Outcome::miss: ++r.missed; break;
     }
   }
   r.ds_rate = static_cast<double>(r.deadline_safe) / n;
@@ -138,6 +135,45 @@ EvaluationResult evaluate_states(const env::Env& prototype, const PolicyFactory&
   if (r.reached > 0) r.mean_reach_step = reach_steps / r.reached;
   if (config.keep_episodes) r.episodes = std::move(episodes);
   return r;
+}
+
+Outcome classify(const env::EpisodeSummary& episode) {
+  if (episode.deadline_safe) return Outcome::deadline_safe;
+  if (episode.collision_step) return Outcome::collision;
+  if (episode.failure_step) return Outcome::failure;
+  return Outcome::miss;
+}
+
+const char* outcome_name(Outcome outcome) {
+  switch (outcome) {
+    case Outcome::deadline_safe: return "deadline-safe";
+    case Outcome::collision: return "collision";
+    case Outcome::failure: return "failure";
+    case Outcome::miss: return "miss";
+  }
+  return "?";
+}
+
+void write_episodes_csv(std::ostream& out, const std::vector<Vector>& states,
+                        const std::vector<env::EpisodeSummary>& episodes) {
+  require(states.size() == episodes.size(),
+          "write_episodes_csv: {} states but {} episodes", states.size(), episodes.size());
+  require(!states.empty(), "write_episodes_csv: no episodes");
+  const auto dim = states.front().size();
+  out << "index";
+  for (Eigen::Index k = 0; k < dim; ++k) out << ",x0_" << (k + 1);
+  out << ",outcome,reach_step,collision_step,failure_step,return\n";
+  auto step = [](const std::optional<int>& k) { return k ? std::to_string(*k) : std::string(); };
+  for (std::size_t i = 0; i < states.size(); ++i) {
+    require(states[i].size() == dim, "write_episodes_csv: state {} has size {}, not {}", i,
+            states[i].size(), dim);
+    const env::EpisodeSummary& e = episodes[i];
+    out << i;
+    for (Eigen::Index k = 0; k < dim; ++k) out << fmt::format(",{:.17g}", states[i](k));
+    out << ',' << outcome_name(classify(e)) << ',' << step(e.reach_step) << ','
+        << step(e.collision_step) << ',' << step(e.failure_step) << ','
+        << fmt::format("{:.17g}", e.episode_return) << '\n';
+  }
 }
 
 }  // namespace dsrl::eval

@@ -122,7 +122,10 @@ RunEvaluation evaluate_run(const std::string& dir, const EvaluationConfig& confi
   require(policy->actor.input_size() == env.observation_dim(),
           fmt::format("eval: the checkpoint's actor takes {} inputs, the run's environment gives {}",
                       policy->actor.input_size(), env.observation_dim()));
-  out.result = evaluate(env, sac_policy_factory(policy, env.action_low(), env.action_high()), config);
+  std::vector<Vector> states = evaluation_states(env.task(), config.points, config.seed);
+  out.result = evaluate_states(env, sac_policy_factory(policy, env.action_low(), env.action_high()),
+                               states, config);
+  if (config.keep_episodes) out.states = std::move(states);
   return out;
 }
 

@@ -193,6 +193,9 @@ void check_options(const ReproduceOptions& o) {
   require(o.seeds >= 1, fmt::format("reproduce: seeds must be >= 1 (got {})", o.seeds));
   require(o.jobs >= 1, fmt::format("reproduce: jobs must be >= 1 (got {})", o.jobs));
   require(!o.steps || *o.steps >= 1, "reproduce: steps must be >= 1");
+  for (int d : o.deadlines)
+    require(d == 15 || d == 20 || d == 30,
+            fmt::format("reproduce: the tables' deadlines are 15, 20 and 30 (got {})", d));
   require(o.budget.eval_points >= 1 && o.budget.curve_points >= 1,
           "reproduce: the budget's evaluation points must be >= 1");
 }
@@ -306,7 +309,12 @@ std::vector<Cell> table_cells(int table, const std::optional<std::string>& obser
 ReproduceResult reproduce_table(const ReproduceOptions& o) {
   check_options(o);
   const auto start = Clock::now();
-  const std::vector<Cell> cells = table_cells(o.table, o.observation);
+  std::vector<Cell> cells = table_cells(o.table, o.observation);
+  if (!o.deadlines.empty()) {
+    std::erase_if(cells, [&](const Cell& c) {
+      return std::find(o.deadlines.begin(), o.deadlines.end(), c.deadline) == o.deadlines.end();
+    });
+  }
   std::filesystem::create_directories(o.out + "/runs");
 
   ReproduceResult result;

@@ -4,6 +4,7 @@
 #include <nlohmann/json.hpp>
 
 #include <fstream>
+#include <sstream>
 
 #include "cli/cli_harness.h"
 
@@ -107,6 +108,22 @@ TEST(EvalCli, EvaluatesATrainedRunAndWritesEvalJson) {
       run_dsrl("eval --run " + dir + "/run --points 300 --seed 3 --threads 2 --json");
   ASSERT_EQ(b.exit_code, 0) << b.err;
   EXPECT_EQ(nlohmann::json::parse(b.out).at("ds_rate"), j.at("ds_rate"));
+  // Per-state outcomes: one row per state, and the deadline-safe rows give the same rate.
+  const CommandResult c = run_dsrl("eval --run " + dir + "/run --points 300 --seed 3 --episodes " +
+                                   dir + "/episodes.csv");
+  ASSERT_EQ(c.exit_code, 0) << c.err;
+  std::istringstream rows(read_file(dir + "/episodes.csv"));
+  std::string line;
+  std::getline(rows, line);
+  EXPECT_EQ(line, "index,x0_1,x0_2,x0_3,outcome,reach_step,collision_step,failure_step,return");
+  int count = 0, safe = 0;
+  while (std::getline(rows, line)) {
+    ++count;
+    if (line.find(",deadline-safe,") != std::string::npos) ++safe;
+  }
+  EXPECT_EQ(count, 300);
+  EXPECT_DOUBLE_EQ(safe / 300.0, ds);
+  EXPECT_NE(run_dsrl("eval --run " + dir + "/run --episodes /nonexistent/dir/e.csv").exit_code, 0);
 }
 
 TEST(EvalCli, RejectsAMissingRun) {

@@ -69,10 +69,29 @@ TEST(ReproduceCli, Table1TinyBudgetEndToEnd) {
   EXPECT_TRUE(std::filesystem::exists(dir + "/plots/dcmotor-curves.png"));
 }
 
+TEST(ReproduceCli, DeadlinesSelectASubsetOfTheTable) {
+  const std::string dir = make_temp_dir() + "/t15";
+  const CommandResult r = run_dsrl(
+      "reproduce table1 --budget tiny --seeds 1 --steps 200 --deadlines 15 --no-plot --out " +
+      dir + " --json");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  ASSERT_EQ(j.at("rows").size(), 3u);  // ds, stl, distance at T = 15
+  for (const auto& row : j.at("rows")) EXPECT_EQ(row.at("deadline"), 15);
+  ASSERT_EQ(j.at("optimal").size(), 1u);
+  EXPECT_EQ(j.at("optimal")[0].at("deadline"), 15);
+}
+
 TEST(ReproduceCli, RejectsBadArguments) {
   EXPECT_NE(run_dsrl("reproduce table1 --budget huge --out /tmp/x").exit_code, 0);
   EXPECT_NE(run_dsrl("reproduce table3 --out /tmp/x").exit_code, 0);
   EXPECT_NE(run_dsrl("reproduce table1 --budget tiny").exit_code, 0);
+  for (const char* bad : {"25", "15.5", "1e300", "x"}) {
+    const CommandResult r =
+        run_dsrl(std::string("reproduce table1 --budget tiny --deadlines ") + bad + " --out /tmp/x");
+    EXPECT_NE(r.exit_code, 0) << bad;
+    EXPECT_NE(r.err.find("deadline"), std::string::npos) << bad << ": " << r.err;
+  }
   EXPECT_NE(run_dsrl("plot /nonexistent").exit_code, 0);
 }
 

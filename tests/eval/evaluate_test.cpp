@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <sstream>
 
 #include "dsrl/core/error.h"
 #include "integrator_task.h"
@@ -102,6 +103,30 @@ TEST(Evaluate, RejectsBadInput) {
   config.threads = 1;
   EXPECT_THROW(evaluate(prototype, [] { return std::unique_ptr<BatchPolicy>(); }, config),
                InvalidArgument);
+}
+
+TEST(EpisodesCsv, OneRowPerStateInTheResultsClasses) {
+  env::EpisodeSummary safe, reach_then_hit, diverged, missed;
+  safe.deadline_safe = true;
+  safe.reach_step = 3;
+  safe.episode_return = 10;
+  reach_then_hit.reach_step = 2;
+  reach_then_hit.collision_step = 4;
+  reach_then_hit.episode_return = 1.5;
+  diverged.failure_step = 5;
+  missed.episode_return = -0.25;
+  EXPECT_EQ(classify(reach_then_hit), Outcome::collision);
+  std::ostringstream out;
+  write_episodes_csv(out, {v({1, 2}), v({0.5, -1}), v({3, 4}), v({0, 0})},
+                     {safe, reach_then_hit, diverged, missed});
+  EXPECT_EQ(out.str(),
+            "index,x0_1,x0_2,outcome,reach_step,collision_step,failure_step,return\n"
+            "0,1,2,deadline-safe,3,,,10\n"
+            "1,0.5,-1,collision,2,4,,1.5\n"
+            "2,3,4,failure,,,5,0\n"
+            "3,0,0,miss,,,,-0.25\n");
+  EXPECT_THROW(write_episodes_csv(out, {v({1, 2})}, {safe, missed}), InvalidArgument);
+  EXPECT_THROW(write_episodes_csv(out, {v({1, 2}), v({1})}, {safe, missed}), InvalidArgument);
 }
 
 }  // namespace

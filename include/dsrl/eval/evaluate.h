@@ -13,6 +13,7 @@
 #include <functional>
 #include <memory>
 #include <optional>
+#include <ostream>
 #include <vector>
 
 #include "dsrl/core/sets.h"
@@ -64,6 +65,20 @@ struct EvaluationResult {
   std::optional<double> mean_reach_step;
   std::vector<env::EpisodeSummary> episodes;
 };
+
+/// Which of EvaluationResult's classes an episode falls in (a reach followed by a collision is a
+/// collision, a failure after a reach is a failure).
+enum class Outcome { deadline_safe, collision, failure, miss };
+Outcome classify(const env::EpisodeSummary& episode);
+/// "deadline-safe", "collision", "failure", "miss".
+const char* outcome_name(Outcome outcome);
+
+/// One row per episode: index, the initial state x0_1..x0_n, outcome, first reach / collision /
+/// failure step (empty if none) and the undiscounted return; the states and episodes of one
+/// evaluation (EvaluationConfig::keep_episodes), in the same order.
+/// @throws InvalidArgument if the lists are empty, differ in length or the states in size.
+void write_episodes_csv(std::ostream& out, const std::vector<Vector>& states,
+                        const std::vector<env::EpisodeSummary>& episodes);
 
 /// The N initial states of an evaluation: uniform in the initial box, drawn in order from Rng(seed).
 /// @throws InvalidArgument if points < 1.

@@ -40,6 +40,7 @@ PolicyFactory sac_policy_factory(std::shared_ptr<const agent::SacPolicy> policy,
 struct RunEvaluation {
   RunDescription run;
   EvaluationResult result;
+  std::vector<Vector> states;  ///< the initial states, in order, if config.keep_episodes
 };
 
 /// Evaluates the checkpoint in DIR on config.points states (evaluate()).

@@ -61,6 +61,7 @@ struct ReproduceOptions {
   std::uint64_t eval_seed = 20240;   ///< the test states (the same for every run and for P*)
   std::optional<std::string> observation;
   std::optional<std::int64_t> steps;  ///< overrides the budget's steps (all tasks)
+  std::vector<int> deadlines;  ///< a subset of the table's 15, 20, 30; empty: all three
   bool plot = true;
   bool progress = false;  ///< one line on stderr per finished job
 };
