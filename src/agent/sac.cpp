@@ -18,23 +18,23 @@ void SacConfig::validate() const {
   require(batch_size >= 1, "sac: batch must be >= 1, got {}", batch_size);
   require(buffer_size >= 1, "sac: buffer-size must be >= 1, got {}", buffer_size);
   require(learning_starts >= 0, "sac: learning-starts must be >= 0, got {}",
-                 learning_starts);
+          learning_starts);
   require(learning_rate > 0 && std::isfinite(learning_rate),
-                 "sac: learning-rate must be > 0, got {}", learning_rate);
+          "sac: learning-rate must be > 0, got {}", learning_rate);
   require(gamma >= 0 && gamma <= 1, "sac: gamma must be in [0, 1], got {}", gamma);
   require(tau >= 0 && tau <= 1, "sac: tau must be in [0, 1], got {}", tau);
   require(train_freq >= 1, "sac: train-freq must be >= 1, got {}", train_freq);
   require(gradient_steps >= 0, "sac: gradient-steps must be >= 0, got {}", gradient_steps);
   require(initial_ent_coef > 0 && std::isfinite(initial_ent_coef),
-                 "sac: ent-coef must be > 0, got {}", initial_ent_coef);
+          "sac: ent-coef must be > 0, got {}", initial_ent_coef);
   require(!target_entropy || std::isfinite(*target_entropy),
-                 "sac: target-entropy must be finite");
+          "sac: target-entropy must be finite");
   require(threads == 1 || threads == 2, "sac: threads must be 1 or 2, got {}", threads);
 }
 
 ReplayBuffer::ReplayBuffer(int obs_dim, int act_dim, std::int64_t capacity) : capacity_(capacity) {
   require(obs_dim >= 1 && act_dim >= 1,
-                 "ReplayBuffer: dimensions must be >= 1, got {} and {}", obs_dim, act_dim);
+          "ReplayBuffer: dimensions must be >= 1, got {} and {}", obs_dim, act_dim);
   require(capacity >= 1, "ReplayBuffer: capacity must be >= 1, got {}", capacity);
   // Left uninitialised on purpose: pages of a large buffer are touched only once used.
   obs_.resize(obs_dim, capacity);
@@ -62,9 +62,9 @@ void ReplayBuffer::add(const Eigen::Ref<const Eigen::VectorXf>& obs,
 
 void ReplayBuffer::set_size_position(std::int64_t size, std::int64_t position) {
   require(size >= 0 && size <= capacity_ && position >= 0 && position < capacity_ &&
-                     (size == capacity_ || position == size),
-                 "ReplayBuffer: size {} / position {} do not fit capacity {}", size, position,
-                 capacity_);
+              (size == capacity_ || position == size),
+          "ReplayBuffer: size {} / position {} do not fit capacity {}", size, position,
+          capacity_);
   size_ = size;
   pos_ = position;
 }
@@ -124,21 +124,6 @@ struct SacAgent::Parallel {
 };
 
 namespace {
-// Uniform index in [0, n), n > 0, by Lemire's method like Rng::uniform_index, whose argument check
-// builds its message string on every call (a heap allocation per sample).
-std::int64_t uniform_index(Rng& rng, std::uint64_t n) {
-  __uint128_t m = static_cast<__uint128_t>(rng()) * n;
-  auto low = static_cast<std::uint64_t>(m);
-  if (low < n) {
-    const std::uint64_t threshold = (0 - n) % n;
-    while (low < threshold) {
-      m = static_cast<__uint128_t>(rng()) * n;
-      low = static_cast<std::uint64_t>(m);
-    }
-  }
-  return static_cast<std::int64_t>(m >> 64);
-}
-
 std::vector<int> critic_hidden(const SacConfig& c) { return c.hidden; }
 }  // namespace
 
@@ -168,7 +153,7 @@ SacAgent::SacAgent(int obs_dim, int act_dim, const SacConfig& config, Rng& rng)
       act_batch_(actor_, 1),
       act_dist_(act_dim, 1) {
   require(obs_dim >= 1 && act_dim >= 1, "SacAgent: dimensions must be >= 1, got {} and {}",
-                 obs_dim, act_dim);
+          obs_dim, act_dim);
   // SB3 builds actor then critic (each critic in turn), the targets being copies of the critics.
   actor_.init_default(rng);
   q1_.init_default(rng);
@@ -205,9 +190,9 @@ double SacAgent::ent_coef() const { return std::exp(static_cast<double>(log_alph
 void SacAgent::act(const Eigen::Ref<const Eigen::VectorXf>& obs, bool deterministic, Rng& rng,
                    Eigen::Ref<Eigen::VectorXf> action) {
   require(obs.size() == obs_dim_ && action.size() == act_dim_,
-                 "SacAgent::act: expected an observation of {} and an action of {} entries, got {} "
-                 "and {}",
-                 obs_dim_, act_dim_, obs.size(), action.size());
+          "SacAgent::act: expected an observation of {} and an action of {} entries, got {} "
+          "and {}",
+          obs_dim_, act_dim_, obs.size(), action.size());
   act_batch_.input().col(0) = obs;
   nn::forward(actor_, act_batch_);
   if (deterministic) {
@@ -240,8 +225,8 @@ void SacAgent::fill_normal(Rng& rng, Matrix& out) {
 
 void SacAgent::gather(const ReplayBuffer& buffer, Rng& rng) {
   const int b = config_.batch_size;
-  for (int j = 0; j < b; ++j)
-    indices_[j] = uniform_index(rng, static_cast<std::uint64_t>(buffer.size()));
+  const auto size = static_cast<std::uint64_t>(buffer.size());
+  for (int j = 0; j < b; ++j) indices_[j] = static_cast<std::int64_t>(rng.uniform_index(size));
   const float* obs = buffer.obs().data();
   const float* act = buffer.actions().data();
   const float* next = buffer.next_obs().data();
@@ -298,8 +283,8 @@ void SacAgent::critic_pass(int k, bool with_params) {
 SacLosses SacAgent::update(const ReplayBuffer& buffer, Rng& rng) {
   require(buffer.size() > 0, "SacAgent::update: the replay buffer is empty");
   require(buffer.obs_dim() == obs_dim_ && buffer.act_dim() == act_dim_,
-                 "SacAgent::update: buffer dimensions {}/{} differ from the agent's {}/{}",
-                 buffer.obs_dim(), buffer.act_dim(), obs_dim_, act_dim_);
+          "SacAgent::update: buffer dimensions {}/{} differ from the agent's {}/{}",
+          buffer.obs_dim(), buffer.act_dim(), obs_dim_, act_dim_);
   const nn::ScopedFlushDenormals flush;
   const int b = config_.batch_size;
   const float inv_b = 1.0f / static_cast<float>(b);

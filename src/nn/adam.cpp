@@ -13,9 +13,9 @@ Adam<T>::Adam(Eigen::Index size, AdamOptions options) : options_(options) {
   require(size >= 0, "Adam: size must be >= 0, got {}", size);
   set_lr(options.lr);
   require(options.beta1 >= 0 && options.beta1 < 1, "Adam: beta1 must be in [0, 1), got {}",
-                 options.beta1);
+          options.beta1);
   require(options.beta2 >= 0 && options.beta2 < 1, "Adam: beta2 must be in [0, 1), got {}",
-                 options.beta2);
+          options.beta2);
   require(options.eps > 0, "Adam: eps must be > 0, got {}", options.eps);
   m_.setZero(size);
   v_.setZero(size);
@@ -37,8 +37,8 @@ template <class T>
 void Adam<T>::step(std::span<T> params, std::span<const T> grad) {
   const auto n = static_cast<std::size_t>(m_.size());
   require(params.size() == n && grad.size() == n,
-                 "Adam::step: expected {} parameters and gradients, got {} and {}", n,
-                 params.size(), grad.size());
+          "Adam::step: expected {} parameters and gradients, got {} and {}", n,
+          params.size(), grad.size());
   ++steps_;
   const double bc1 = 1.0 - std::pow(options_.beta1, static_cast<double>(steps_));
   const double bc2 = 1.0 - std::pow(options_.beta2, static_cast<double>(steps_));

@@ -68,11 +68,10 @@ namespace {
 template <class T>
 void check_shapes(const Mlp<T>& net, const MlpBatch<T>& batch, const char* who) {
   require(batch.input().rows() == net.input_size() &&
-                     batch.output().rows() == net.output_size() &&
-                     static_cast<int>(net.sizes().size()) == net.num_layers() + 1,
-                 "{}: the batch buffers were made for another network", who);
+              batch.output().rows() == net.output_size() &&
+              static_cast<int>(net.sizes().size()) == net.num_layers() + 1,
+          "{}: the batch buffers were made for another network", who);
 }
-}  // namespace
 
 // The packing-free kernel wins at these sizes when the output has at least one full vector of
 // rows; thinner products (a critic's 1-row output layer) go to Eigen, whose GEMV suits them.
@@ -80,6 +79,7 @@ template <class T>
 bool use_fused(Eigen::Index rows) {
   return std::is_same_v<T, float> && rows >= 16 && detail::have_fused_gemm();
 }
+}  // namespace
 
 template <class T>
 void forward(const Mlp<T>& net, MlpBatch<T>& batch) {
@@ -89,7 +89,7 @@ void forward(const Mlp<T>& net, MlpBatch<T>& batch) {
   for (int l = 0; l < layers; ++l) {
     const Eigen::Index in = net.sizes()[l], out = net.sizes()[l + 1];
     require(batch.act_[l + 1].rows() == out,
-                   "nn::forward: the batch buffers were made for another network");
+            "nn::forward: the batch buffers were made for another network");
     auto& y = batch.act_[l + 1];
     const bool hidden = l + 1 < layers;
     const T* w = net.params().data() + net.weight_offset(l);
@@ -123,8 +123,8 @@ void backward(const Mlp<T>& net, MlpBatch<T>& batch, T* param_grad, int input_be
               int input_end) {
   check_shapes(net, batch, "nn::backward");
   require(0 <= input_begin && input_begin <= input_end && input_end <= net.input_size(),
-                 "nn::backward: input rows [{}, {}) outside [0, {})", input_begin, input_end,
-                 net.input_size());
+          "nn::backward: input rows [{}, {}) outside [0, {})", input_begin, input_end,
+          net.input_size());
   const bool want_input = input_end > input_begin;
   if (param_grad == nullptr && !want_input) return;
   const Eigen::Index n = batch.batch_;
@@ -189,7 +189,7 @@ void backward(const Mlp<T>& net, MlpBatch<T>& batch, T* param_grad, int input_be
 template <class T>
 void polyak_update(std::span<T> target, std::span<const T> source, T tau) {
   require(target.size() == source.size(), "polyak_update: sizes differ ({} vs {})",
-                 target.size(), source.size());
+          target.size(), source.size());
   require(tau >= T(0) && tau <= T(1), "polyak_update: tau must be in [0, 1], got {}", tau);
   using Array = Eigen::Array<T, Eigen::Dynamic, 1>;
   Eigen::Map<Array> t(target.data(), static_cast<Eigen::Index>(target.size()));

@@ -19,8 +19,8 @@ SquashedGaussian<T>::SquashedGaussian(int action_dim, int batch, SquashedGaussia
   require(action_dim >= 1, "SquashedGaussian: action_dim must be >= 1, got {}", action_dim);
   require(batch >= 1, "SquashedGaussian: batch must be >= 1, got {}", batch);
   require(options.log_std_min <= options.log_std_max,
-                 "SquashedGaussian: log_std_min {} > log_std_max {}", options.log_std_min,
-                 options.log_std_max);
+          "SquashedGaussian: log_std_min {} > log_std_max {}", options.log_std_min,
+          options.log_std_max);
   log_std_min_ = static_cast<T>(options.log_std_min);
   log_std_max_ = static_cast<T>(options.log_std_max);
   log_std_ = inside_ = std_noise_ = action_ = work_ = Matrix::Zero(action_dim, batch);
@@ -30,11 +30,11 @@ SquashedGaussian<T>::SquashedGaussian(int action_dim, int batch, SquashedGaussia
 template <class T>
 void SquashedGaussian<T>::sample(const Matrix& head, const Matrix& noise) {
   require(head.rows() == 2 * action_dim_ && head.cols() == batch_,
-                 "SquashedGaussian::sample: head is {}x{}, expected {}x{}", head.rows(),
-                 head.cols(), 2 * action_dim_, batch_);
+          "SquashedGaussian::sample: head is {}x{}, expected {}x{}", head.rows(),
+          head.cols(), 2 * action_dim_, batch_);
   require(noise.rows() == action_dim_ && noise.cols() == batch_,
-                 "SquashedGaussian::sample: noise is {}x{}, expected {}x{}", noise.rows(),
-                 noise.cols(), action_dim_, batch_);
+          "SquashedGaussian::sample: noise is {}x{}, expected {}x{}", noise.rows(),
+          noise.cols(), action_dim_, batch_);
   const int a = action_dim_;
   // Copy out of the interleaved head once, so that the element-wise work below runs on contiguous
   // A x batch arrays (vectorised even for A = 1).
@@ -54,10 +54,10 @@ template <class T>
 void SquashedGaussian<T>::backward(const Matrix* d_action, const Vector& d_log_prob,
                                    Matrix& d_head) const {
   require(d_log_prob.size() == batch_,
-                 "SquashedGaussian::backward: d_log_prob has {} values, expected {}",
-                 d_log_prob.size(), batch_);
+          "SquashedGaussian::backward: d_log_prob has {} values, expected {}",
+          d_log_prob.size(), batch_);
   require(d_head.rows() == 2 * action_dim_ && d_head.cols() == batch_,
-                 "SquashedGaussian::backward: d_head has the wrong shape");
+          "SquashedGaussian::backward: d_head has the wrong shape");
   require(
       d_action == nullptr || (d_action->rows() == action_dim_ && d_action->cols() == batch_),
       "SquashedGaussian::backward: d_action has the wrong shape");
