@@ -56,13 +56,15 @@ std::string config_task(const std::string& dir) {
   }
 }
 
-}  // namespace
-
-RunDescription describe_run(const std::string& dir) {
-  const std::string path = dir + "/policy.dsrl";
+std::string checkpoint_path(const std::string& dir) {
+  std::string path = dir + "/policy.dsrl";
   if (!std::filesystem::exists(path))
     throw Error(fmt::format("{}: no checkpoint (is '{}' a run directory of dsrl train?)", path, dir));
-  const agent::SacPolicy policy = agent::load_sac_policy(path);
+  return path;
+}
+
+RunDescription describe(const std::string& dir, const std::string& path,
+                        const agent::SacPolicy& policy) {
   const nlohmann::json& id = policy.meta.value("identity", nlohmann::json::object());
   for (const char* key : {"task", "reward", "obs", "deadline"})
     if (!id.contains(key))
@@ -92,6 +94,13 @@ RunDescription describe_run(const std::string& dir) {
   return run;
 }
 
+}  // namespace
+
+RunDescription describe_run(const std::string& dir) {
+  const std::string path = checkpoint_path(dir);
+  return describe(dir, path, agent::load_sac_policy(path));
+}
+
 env::Env run_environment(const RunDescription& run) {
   env::EnvConfig config;
   config.reward = reward::parse_reward_kind(run.reward);
@@ -113,12 +122,13 @@ PolicyFactory sac_policy_factory(std::shared_ptr<const agent::SacPolicy> policy,
 }
 
 RunEvaluation evaluate_run(const std::string& dir, const EvaluationConfig& config) {
+  const std::string path = checkpoint_path(dir);
+  auto policy = std::make_shared<const agent::SacPolicy>(agent::load_sac_policy(path));
   RunEvaluation out;
-  out.run = describe_run(dir);
+  out.run = describe(dir, path, *policy);
   const env::Env env = run_environment(out.run);
   require(!env.discrete_actions(),
           fmt::format("eval: run '{}' is on a discrete-action task; SAC runs only are evaluated", dir));
-  auto policy = std::make_shared<const agent::SacPolicy>(agent::load_sac_policy(dir + "/policy.dsrl"));
   require(policy->actor.input_size() == env.observation_dim(),
           fmt::format("eval: the checkpoint's actor takes {} inputs, the run's environment gives {}",
                       policy->actor.input_size(), env.observation_dim()));
