@@ -53,25 +53,7 @@ void run_table(int table, const TableOptions& t) {
   o.progress = !t.json;
   const experiment::ReproduceResult r = experiment::reproduce_table(o);
   if (t.json) {
-    nlohmann::json j;
-    j["rows"] = nlohmann::json::array();
-    for (const auto& row : r.rows)
-      j["rows"].push_back({{"task", row.cell.task},
-                           {"kind", row.cell.kind},
-                           {"deadline", row.cell.deadline},
-                           {"reward", row.cell.reward},
-                           {"obs", row.cell.observation},
-                           {"seed", row.seed},
-                           {"ds_rate", row.ds_rate},
-                           {"ci95", {row.ci95.lo, row.ci95.hi}}});
-    j["optimal"] = nlohmann::json::array();
-    for (const auto& opt : r.optimal)
-      j["optimal"].push_back({{"task", opt.task},
-                              {"deadline", opt.deadline},
-                              {"p_star_lo", opt.result.p_star_lo},
-                              {"p_star_hi", opt.result.p_star_hi}});
-    j["wall_seconds"] = r.wall_seconds;
-    j["figures"] = r.figures;
+    nlohmann::json j = experiment::to_json(r, o);
     j["out"] = t.out;
     print_json(j);
     return;

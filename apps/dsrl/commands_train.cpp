@@ -112,11 +112,7 @@ void run_train_dgpq(const TrainSettings& o, const env::Env& env) {
   require(env.discrete_actions(),
           fmt::format("train: --agent dgpq needs a task with a discrete action set; '{}' has continuous "
                       "actions (use --agent sac)", env.task().name()));
-  agent::DgpqConfig config = agent::default_dgpq_config();
-  // The default feature weights are tuned for dcmotor-discrete's rmdp-compact observation.
-  if (env.task().name() != "dcmotor-discrete" || env.config().observation != env::ObservationKind::rmdp_compact) {
-    config.feature_weights.clear();
-  }
+  agent::DgpqConfig config = agent::default_dgpq_config(env);
   config.learner.gamma = o.gamma.value_or(env.default_gamma());
   config.eval_points = o.eval_points;
   config.eval_seed = o.eval_seed;
@@ -198,13 +194,6 @@ void run_train(TrainSettings& o, std::map<std::string, Key>& keys) {
   options.out_dir = o.out;
   options.resume = o.resume;
   options.progress_line = o.json ? 0 : -1;
-  options.identity = {{"task", env.task().name()},
-                      {"reward", o.reward},
-                      {"obs", o.observation},
-                      {"deadline", env.deadline()},
-                      {"reward_parameters",
-                       {o.reward_parameters.reach_reward, o.reward_parameters.fail_reward,
-                        o.reward_parameters.unsafe_weight, o.reward_parameters.unsafe_margin}}};
   options.validate();
   o.sac.validate();
 

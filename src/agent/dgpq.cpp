@@ -75,6 +75,14 @@ DgpqConfig default_dgpq_config() {
   return c;
 }
 
+DgpqConfig default_dgpq_config(const env::Env& env) {
+  DgpqConfig c = default_dgpq_config();
+  if (env.task().name() != "dcmotor-discrete" ||
+      env.config().observation != env::ObservationKind::rmdp_compact)
+    c.feature_weights.clear();
+  return c;
+}
+
 std::vector<Vector> dgpq_eval_states(const task::Task& task, const DgpqConfig& config) {
   if (!config.eval_states.empty()) {
     for (const Vector& s : config.eval_states) {

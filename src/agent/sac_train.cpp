@@ -345,14 +345,22 @@ TrainResult train_sac(const env::Env& env_in, const SacConfig& config,
   options.validate();
   config.validate();
   require(!env_in.discrete_actions(),
-                 "train: SAC needs continuous actions; task '{}' has {} discrete actions",
-                 env_in.task().name(), env_in.num_actions());
+          "train: SAC needs continuous actions; task '{}' has {} discrete actions",
+          env_in.task().name(), env_in.num_actions());
   const auto t_start = Clock::now();
   env::Env env = env_in, eval_env = env_in;
   const int obs_dim = env.observation_dim(), act_dim = env.action_dim();
   const int state_dim = env.task().state_dim();
 
-  nlohmann::json identity = options.identity;
+  // What the run trains on, as dsrl eval rebuilds it; the caller's fields come on top.
+  const reward::RewardParameters& p = env.config().reward_parameters;
+  nlohmann::json identity = {
+      {"task", env.task().name()},
+      {"reward", reward::to_string(env.config().reward)},
+      {"obs", env::to_string(env.config().observation)},
+      {"deadline", env.deadline()},
+      {"reward_parameters", {p.reach_reward, p.fail_reward, p.unsafe_weight, p.unsafe_margin}}};
+  identity.update(options.identity);
   identity["seed"] = options.seed;
   identity["eval_every"] = options.eval_every;
   identity["eval_points"] = options.eval_points;
@@ -543,8 +551,8 @@ TrainResult train_sac(const env::Env& env_in, const SacConfig& config,
 
 Eigen::VectorXf SacPolicy::act(const Eigen::Ref<const Eigen::VectorXf>& obs) const {
   require(obs.size() == actor.input_size(),
-                 "SacPolicy::act: expected {} observations, got {}", actor.input_size(),
-                 obs.size());
+          "SacPolicy::act: expected {} observations, got {}", actor.input_size(),
+          obs.size());
   nn::MlpBatch<float> batch(actor, 1);
   batch.input().col(0) = obs;
   nn::forward(actor, batch);

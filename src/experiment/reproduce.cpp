@@ -71,17 +71,6 @@ std::int64_t steps_for(const ReproduceOptions& o, const Cell& cell) {
   return cell.task.starts_with("attitude") ? o.budget.attitude_steps : o.budget.dcmotor_steps;
 }
 
-// The identity dsrl train gives a run, so that `dsrl train --out DIR --resume` and `dsrl eval`
-// accept the runs written here.
-nlohmann::json run_identity(const env::Env& env, const Cell& cell) {
-  const reward::RewardParameters p = env.config().reward_parameters;
-  return {{"task", cell.task},
-          {"reward", cell.reward},
-          {"obs", cell.observation},
-          {"deadline", env.deadline()},
-          {"reward_parameters", {p.reach_reward, p.fail_reward, p.unsafe_weight, p.unsafe_margin}}};
-}
-
 std::string config_text(const std::string& dir, const Cell& cell, const agent::SacConfig& sac,
                         const agent::TrainOptions& train) {
   std::ostringstream out;
@@ -158,7 +147,6 @@ RunRow train_and_evaluate(const ReproduceOptions& o, const Cell& cell, std::uint
   train.eval_seed = o.eval_seed + 1;
   train.out_dir = row.dir;
   train.progress_line = 0;
-  train.identity = run_identity(env, cell);
   const std::string config_toml = config_text(row.dir, cell, sac, train);
   if (finished(row.dir, steps, config_toml)) {
     row.reused = true;
@@ -413,44 +401,49 @@ ReproduceResult reproduce_table(const ReproduceOptions& o) {
                          r.cell.paper_percent ? fmt::format("{}", *r.cell.paper_percent) : "");
   }
   {
-    nlohmann::json j;
-    j["rows"] = nlohmann::json::array();
-    for (const RunRow& r : result.rows)
-      j["rows"].push_back({{"task", r.cell.task},
-                           {"kind", r.cell.kind},
-                           {"deadline", r.cell.deadline},
-                           {"reward", r.cell.reward},
-                           {"obs", r.cell.observation},
-                           {"seed", r.seed},
-                           {"ds_rate", r.ds_rate},
-                           {"ci95", {r.ci95.lo, r.ci95.hi}},
-                           {"reach_rate", r.reach_rate},
-                           {"collision_rate", r.collision_rate},
-                           {"miss_rate", r.miss_rate},
-                           {"failure_rate", r.failure_rate},
-                           {"train_seconds", r.train_seconds},
-                           {"paper", r.cell.paper_percent ? nlohmann::json(*r.cell.paper_percent / 100.0)
-                                                          : nlohmann::json(nullptr)},
-                           {"dir", r.dir}});
-    j["optimal"] = nlohmann::json::array();
-    for (const OptimalRow& r : result.optimal)
-      j["optimal"].push_back({{"task", r.task},
-                              {"kind", r.kind},
-                              {"deadline", r.deadline},
-                              {"p_star_lo", r.result.p_star_lo},
-                              {"p_star_hi", r.result.p_star_hi},
-                              {"points", r.result.points},
-                              {"ci95", {r.result.ci95.lo, r.result.ci95.hi}},
-                              {"seconds", r.seconds}});
-    j["budget"] = o.budget.name;
-    j["seeds"] = o.seeds;
-    j["jobs"] = o.jobs;
-    j["wall_seconds"] = result.wall_seconds;
-    j["figures"] = result.figures;
     std::ofstream out(base + ".json", std::ios::trunc);
-    out << j.dump(2) << '\n';
+    out << to_json(result, o).dump(2) << '\n';
   }
   return result;
+}
+
+nlohmann::json to_json(const ReproduceResult& result, const ReproduceOptions& o) {
+  nlohmann::json j;
+  j["rows"] = nlohmann::json::array();
+  for (const RunRow& r : result.rows)
+    j["rows"].push_back({{"task", r.cell.task},
+                         {"kind", r.cell.kind},
+                         {"deadline", r.cell.deadline},
+                         {"reward", r.cell.reward},
+                         {"obs", r.cell.observation},
+                         {"seed", r.seed},
+                         {"ds_rate", r.ds_rate},
+                         {"ci95", {r.ci95.lo, r.ci95.hi}},
+                         {"reach_rate", r.reach_rate},
+                         {"collision_rate", r.collision_rate},
+                         {"miss_rate", r.miss_rate},
+                         {"failure_rate", r.failure_rate},
+                         {"train_seconds", r.train_seconds},
+                         {"paper", r.cell.paper_percent
+                                       ? nlohmann::json(*r.cell.paper_percent / 100.0)
+                                       : nlohmann::json(nullptr)},
+                         {"dir", r.dir}});
+  j["optimal"] = nlohmann::json::array();
+  for (const OptimalRow& r : result.optimal)
+    j["optimal"].push_back({{"task", r.task},
+                            {"kind", r.kind},
+                            {"deadline", r.deadline},
+                            {"p_star_lo", r.result.p_star_lo},
+                            {"p_star_hi", r.result.p_star_hi},
+                            {"points", r.result.points},
+                            {"ci95", {r.result.ci95.lo, r.result.ci95.hi}},
+                            {"seconds", r.seconds}});
+  j["budget"] = o.budget.name;
+  j["seeds"] = o.seeds;
+  j["jobs"] = o.jobs;
+  j["wall_seconds"] = result.wall_seconds;
+  j["figures"] = result.figures;
+  return j;
 }
 
 std::string table_markdown(int table, const ReproduceOptions& o, const ReproduceResult& result) {

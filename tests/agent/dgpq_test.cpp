@@ -102,5 +102,18 @@ TEST(Dgpq, RejectsContinuousActionsAndBadConfig) {
   EXPECT_THROW(train_dgpq(env, bad, 1, rng), InvalidArgument);
 }
 
+TEST(Dgpq, TunedFeatureWeightsOnlyWhereTheyWereTuned) {
+  env::EnvConfig c;
+  c.reward = reward::RewardKind::ds_pac;
+  c.observation = env::ObservationKind::rmdp_compact;
+  const env::Env tuned(task::builtin_task("dcmotor-discrete"), c);
+  EXPECT_EQ(default_dgpq_config(tuned).feature_weights, default_dgpq_config().feature_weights);
+  EXPECT_EQ(default_dgpq_config(tuned).feature_weights.size(), 6u);
+  c.observation = env::ObservationKind::time;
+  EXPECT_TRUE(default_dgpq_config(env::Env(task::builtin_task("dcmotor-discrete"), c))
+                  .feature_weights.empty());
+  EXPECT_TRUE(default_dgpq_config(chain_env(3)).feature_weights.empty());
+}
+
 }  // namespace
 }  // namespace dsrl::agent

@@ -73,6 +73,9 @@ struct DgpqConfig {
 /// (docs/DGPQ.md explains it). Its feature_weights have 6 entries (that observation's); for other
 /// tasks clear or replace them.
 DgpqConfig default_dgpq_config();
+/// default_dgpq_config() for `env`: its feature weights are kept only on the environment they
+/// were tuned for (dcmotor-discrete with rmdp-compact observations) and cleared elsewhere.
+DgpqConfig default_dgpq_config(const env::Env& env);
 
 /// The evaluation states a config stands for (its eval_states, or the drawn ones).
 std::vector<Vector> dgpq_eval_states(const task::Task& task, const DgpqConfig& config);

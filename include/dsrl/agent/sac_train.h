@@ -34,8 +34,9 @@ struct TrainOptions {
   bool checkpoints = true;
   /// The progress line on stderr: 1 on, 0 off, -1 when stderr is a terminal.
   int progress_line = -1;
-  /// Fields of the run that make up the checkpoint's identity besides those this library knows
-  /// (e.g. the task's name as the user gave it); a resume must present the same.
+  /// Fields of the run's identity besides those train_sac records itself (the env's task name,
+  /// reward, observation, deadline and reward parameters, the seed and every hyper-parameter);
+  /// a field given here replaces the recorded one. A resume must present the same identity.
   nlohmann::json identity = nlohmann::json::object();
 
   /// @throws InvalidArgument naming the first field out of range.

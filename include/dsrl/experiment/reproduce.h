@@ -4,6 +4,7 @@
 // the bracket on P*, the best rate any controller can reach, computed on those same states.
 
 #include <cstdint>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -98,6 +99,12 @@ struct ReproduceResult {
 /// retrained, so an interrupted reproduction continues.
 /// @throws InvalidArgument on bad options; rethrows the first job's failure.
 ReproduceResult reproduce_table(const ReproduceOptions& options);
+
+/// What OUT/tableN.json holds: {"rows":[{task, kind, deadline, reward, obs, seed, ds_rate, ci95,
+/// reach/collision/miss/failure_rate, train_seconds, paper, dir}], "optimal":[{task, kind,
+/// deadline, p_star_lo, p_star_hi, points, ci95, seconds}], budget, seeds, jobs, wall_seconds,
+/// figures}.
+nlohmann::json to_json(const ReproduceResult& result, const ReproduceOptions& options);
 
 /// The table in Markdown: per cell the mean ds rate over seeds, its spread (min-max), the mean
 /// of the Wilson intervals' ends, the paper's number, and per deadline the P* bracket.
