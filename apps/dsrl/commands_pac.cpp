@@ -20,6 +20,7 @@
 #include "dsrl/core/error.h"
 #include "dsrl/env/env.h"
 #include "dsrl/eval/discrete_witness.h"
+#include "dsrl/experiment/plot.h"
 #include "dsrl/reward/reward.h"
 #include "dsrl/task/registry.h"
 
@@ -148,41 +149,15 @@ void write_text(const std::filesystem::path& path, const std::string& text) {
   if (!file) throw Error(fmt::format("cannot write '{}'", path.string()));
 }
 
-// Figs. 7 and 8 from progress.csv with gnuplot; returns the PNGs written (none without gnuplot).
-std::vector<std::string> plot(const std::filesystem::path& dir, double p_star_lo, double epsilon_ds,
-                              int episodes) {
-  const std::string script = fmt::format(
-      R"GP(# Figs. 7 and 8 of the paper from progress.csv (dsrl reproduce pac).
-set datafile separator ','
-set terminal pngcairo size 800,500 font ',11' noenhanced
-set grid
-set key bottom right
-set xrange [0:{episodes}]
-set xlabel 'training episodes'
-
-set output 'fig7_cumulative_reward.png'
-set title "DGPQ on dcmotor-discrete (ds-pac): test reward summed until the first reach\n(an episode that never reaches sums to exactly R_fail = -10)"
-set ylabel 'mean over the test points'
-plot 'progress.csv' using 1:5 skip 1 with linespoints lw 2 pt 7 title 'greedy policy'
-
-set output 'fig8_ds_rate.png'
-set title 'DGPQ on dcmotor-discrete (ds-pac): deadline-safe rate on the test points'
-set ylabel 'deadline-safe rate'
-set yrange [0:1.05]
-plot 'progress.csv' using 1:3 skip 1 with linespoints lw 2 pt 7 title 'greedy policy', \
-     {p} with lines dt 2 lw 2 title sprintf('witness lower bound on P* (%.2f)', {p}), \
-     {q} with lines dt 3 lw 2 title sprintf('P*_lo - eps_ds (%.2f)', {q})
-)GP",
-      fmt::arg("episodes", episodes), fmt::arg("p", p_star_lo), fmt::arg("q", p_star_lo - epsilon_ds));
-  write_text(dir / "pac.gp", script);
-  const std::string command =
-      fmt::format("cd '{}' && gnuplot pac.gp > gnuplot.log 2>&1", dir.string());
-  if (std::system(command.c_str()) != 0) {
+// The warning is the CLI's: a missing gnuplot costs the figures, not the run.
+std::vector<std::string> plot_figures(const std::filesystem::path& dir, double p_star_lo,
+                                      double epsilon_ds, int episodes) {
+  std::vector<std::string> figures =
+      experiment::plot_pac(dir.string(), p_star_lo, epsilon_ds, episodes);
+  if (figures.empty())
     std::fprintf(stderr, "dsrl: warning: gnuplot failed (see %s); no figures written\n",
                  (dir / "gnuplot.log").string().c_str());
-    return {};
-  }
-  return {"fig7_cumulative_reward.png", "fig8_ds_rate.png"};
+  return figures;
 }
 
 std::vector<double> parse_weights(const std::string& text) {
@@ -256,7 +231,8 @@ void run_reproduce_pac(ReproducePacOptions o) {
                  "\n");
 
   const std::vector<std::string> figures =
-      o.plots ? plot(dir, witnesses.p_star_lo, bound.epsilon_ds, o.episodes) : std::vector<std::string>{};
+      o.plots ? plot_figures(dir, witnesses.p_star_lo, bound.epsilon_ds, o.episodes)
+              : std::vector<std::string>{};
   const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 
   nlohmann::json summary = {{"episodes", train.episodes},

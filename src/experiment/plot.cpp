@@ -209,4 +209,41 @@ std::vector<std::string> plot_runs(const std::vector<std::string>& dirs, const P
   return figures;
 }
 
+std::vector<std::string> plot_pac(const std::string& dir_name, double p_star_lo, double epsilon_ds,
+                                  int episodes) {
+  const std::filesystem::path dir(dir_name);
+  const std::string script = fmt::format(
+      R"GP(# Figs. 7 and 8 of the paper from progress.csv (dsrl reproduce pac).
+set datafile separator ','
+set terminal pngcairo size 800,500 font ',11' noenhanced
+set grid
+set key bottom right
+set xrange [0:{episodes}]
+set xlabel 'training episodes'
+
+set output 'fig7_cumulative_reward.png'
+set title "DGPQ on dcmotor-discrete (ds-pac): test reward summed until the first reach\n(an episode that never reaches sums to exactly R_fail = -10)"
+set ylabel 'mean over the test points'
+plot 'progress.csv' using 1:5 skip 1 with linespoints lw 2 pt 7 title 'greedy policy'
+
+set output 'fig8_ds_rate.png'
+set title 'DGPQ on dcmotor-discrete (ds-pac): deadline-safe rate on the test points'
+set ylabel 'deadline-safe rate'
+set yrange [0:1.05]
+plot 'progress.csv' using 1:3 skip 1 with linespoints lw 2 pt 7 title 'greedy policy', \
+     {p} with lines dt 2 lw 2 title sprintf('witness lower bound on P* (%.2f)', {p}), \
+     {q} with lines dt 3 lw 2 title sprintf('P*_lo - eps_ds (%.2f)', {q})
+)GP",
+      fmt::arg("episodes", episodes), fmt::arg("p", p_star_lo), fmt::arg("q", p_star_lo - epsilon_ds));
+  {
+    std::ofstream file(dir / "pac.gp", std::ios::trunc);
+    file << script;
+    if (!file) throw Error(fmt::format("cannot write '{}'", (dir / "pac.gp").string()));
+  }
+  const std::string command =
+      fmt::format("cd '{}' && gnuplot pac.gp > gnuplot.log 2>&1", dir.string());
+  if (std::system(command.c_str()) != 0) return {};
+  return {"fig7_cumulative_reward.png", "fig8_ds_rate.png"};
+}
+
 }  // namespace dsrl::experiment

@@ -23,4 +23,12 @@ std::vector<std::string> plot_runs(const std::vector<std::string>& dirs, const P
 /// Trailing moving average with the window shortened at the start (pandas rolling, min_periods 1).
 std::vector<double> moving_average(const std::vector<double>& values, int window);
 
+/// The paper's Figs. 7 and 8 (dsrl reproduce pac) from DIR/progress.csv: cumulative test reward
+/// and deadline-safe rate over training episodes, with the witness lower bound on P* and
+/// P*_lo - eps_ds drawn in. Writes DIR/pac.gp and runs gnuplot in DIR; returns the PNG names
+/// written, or none if gnuplot failed (its output is in DIR/gnuplot.log).
+/// @throws dsrl::Error if the script cannot be written.
+std::vector<std::string> plot_pac(const std::string& dir, double p_star_lo, double epsilon_ds,
+                                  int episodes);
+
 }  // namespace dsrl::experiment
