@@ -1,12 +1,14 @@
 #include "dsrl/experiment/plot.h"
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 
 #include <algorithm>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <set>
 #include <sstream>
 
 #include "dsrl/core/archive.h"
@@ -23,6 +25,7 @@ namespace {
 struct Curve {
   std::vector<double> steps;
   std::vector<double> ds;
+  int eval_points = 0;  ///< initial states behind each rate
 };
 
 Curve read_curve(const run::RunDirectory& dir) {
@@ -161,6 +164,7 @@ std::vector<std::string> plot_runs(const std::vector<std::string>& dirs, const P
     const run::RunConfig config = run.read_config();
     Curve c = read_curve(run);
     if (c.steps.empty()) continue;
+    c.eval_points = config.eval_points;
     groups[config.task][config.deadline.value_or(0)][{config.reward, config.obs}].push_back(
         std::move(c));
   }
@@ -185,12 +189,26 @@ std::vector<std::string> plot_runs(const std::vector<std::string>& dirs, const P
         half_width == 0 ? std::string("unsmoothed")
                         : fmt::format("centred mean over {} rows ({} steps)", 2 * half_width + 1,
                                       steps_text((2 * half_width + 1) * row_steps));
+    // The caption names only what the figure draws: a band needs two seeds of one line, the faint
+    // curve a window wider than one row.
+    bool any_band = false;
+    std::set<int> eval_points;
+    for (const auto& [deadline, lines] : panels)
+      for (const auto& [key, curves] : lines) {
+        any_band = any_band || curves.size() >= 2;
+        for (const Curve& c : curves) eval_points.insert(c.eval_points);
+      }
+    std::string caption = smoothing;
+    if (any_band) caption += "; band: min-max over seeds";
+    if (half_width > 0) caption += "; faint: unsmoothed mean";
+    caption += fmt::format("; each rate on {} initial state{}", fmt::join(eval_points, " or "),
+                           eval_points.size() == 1 && *eval_points.begin() == 1 ? "" : "s");
     gp << fmt::format("set terminal pngcairo size {},500 enhanced font 'Sans,11'\n", width)
        << fmt::format("set output '{}.png'\n", stem)
        << fmt::format("set multiplot layout 1,{} title \"{}{}: deadline-safe rate during training"
-                      "\\n{{/*0.8 {}; band: min-max over seeds; faint: unsmoothed mean}}\"\n",
+                      "\\n{{/*0.8 {}}}\"\n",
                       panels.size(), enhanced_literal(options.title_prefix),
-                      enhanced_literal(display_name(task)), smoothing)
+                      enhanced_literal(display_name(task)), caption)
        << "set yrange [0:1]\nset grid\nset key outside below horizontal noopaque nobox\n"
        << "set xlabel 'training steps'\n"
        << "set ylabel 'deadline-safe rate'\nset format x '%.0s%c'\n"
@@ -207,13 +225,15 @@ std::vector<std::string> plot_runs(const std::vector<std::string>& dirs, const P
                              b.hi[i], b.raw[i]);
         dat << "\n\n";
         const std::string c = colour(key.first);
-        plots.push_back(fmt::format("'{}.dat' index {} using 1:3:4 with filledcurves lc rgb '{}' "
-                                    "notitle",
-                                    stem, block, c));
+        if (b.seeds >= 2)
+          plots.push_back(fmt::format("'{}.dat' index {} using 1:3:4 with filledcurves lc rgb '{}' "
+                                      "notitle",
+                                      stem, block, c));
         // #AARRGGBB: alpha 0xa0 of 0xff transparent, so the raw curve stays behind the smoothed one.
-        plots.push_back(fmt::format("'{}.dat' index {} using 1:5 with lines lw 1 lc rgb '#a0{}' "
-                                    "notitle",
-                                    stem, block, c.substr(1)));
+        if (half_width > 0)
+          plots.push_back(fmt::format("'{}.dat' index {} using 1:5 with lines lw 1 lc rgb '#a0{}' "
+                                      "notitle",
+                                      stem, block, c.substr(1)));
         plots.push_back(fmt::format("'{}.dat' index {} using 1:2 with lines lw 2 lc rgb '{}' "
                                     "title '{} ({}, {} seed{})'",
                                     stem, block, c, label(key.first), key.second, b.seeds,

@@ -87,6 +87,24 @@ std::vector<std::array<double, 2>> coordinate_bands(const Region& region, int i)
   return out;
 }
 
+bool decided_by(const Region& member, std::span<const int> coordinates) {
+  require(!member.is_union(), "decided_by: takes one member of a union, not the union");
+  std::vector<bool> chosen(static_cast<std::size_t>(member.dim()), false);
+  for (int c : coordinates) {
+    require(c >= 0 && c < member.dim(), "decided_by: coordinate {} of a set in {} dimensions", c,
+            member.dim());
+    chosen[static_cast<std::size_t>(c)] = true;
+  }
+  for (int k = 0; k < member.dim(); ++k) {
+    if (chosen[static_cast<std::size_t>(k)]) continue;
+    if (member.is_ball()) return false;
+    if (member.is_half_space() && member.half_space().a()[k] != 0.0) return false;
+    if (member.is_box() && (std::isfinite(member.box().low()[k]) || std::isfinite(member.box().high()[k])))
+      return false;
+  }
+  return true;
+}
+
 namespace {
 
 constexpr const char* kTarget = "#2ca02c";
@@ -94,6 +112,11 @@ constexpr const char* kUnsafe = "#d62728";
 constexpr std::array<const char*, 8> kColours = {"#1f77b4", "#ff7f0e", "#9467bd", "#8c564b",
                                                  "#e377c2", "#17becf", "#7f7f7f", "#bcbd22"};
 constexpr int kLabelledTrajectories = 8;
+// A solid fill for a set the plotted coordinates decide; a hatch for a projection, so that where
+// a target's and an unsafe set's projections overlap both stay visible.
+constexpr const char* kSolidFill = "fs transparent solid 0.22";
+constexpr const char* kTargetProjectionFill = "fs transparent pattern 5";
+constexpr const char* kUnsafeProjectionFill = "fs transparent pattern 4";
 
 /// [lo, hi] with a margin, never of zero width.
 std::array<double, 2> padded(double lo, double hi) {
@@ -105,30 +128,89 @@ std::array<double, 2> padded(double lo, double hi) {
 
 std::string real(double x) { return fmt::format("{:.9g}", x); }
 
-std::string rectangle(double x0, double y0, double x1, double y1, const char* colour) {
-  return fmt::format("set object rect from {},{} to {},{} fc rgb '{}' fs transparent solid 0.22 noborder back\n",
-                     real(x0), real(y0), real(x1), real(y1), colour);
+const char* colour_of(bool is_target) { return is_target ? kTarget : kUnsafe; }
+const char* fill(bool is_target, bool exact) {
+  return exact ? kSolidFill : is_target ? kTargetProjectionFill : kUnsafeProjectionFill;
 }
 
-std::string shape_object(const PlaneShape& s, const char* colour) {
+std::string rectangle(double x0, double y0, double x1, double y1, bool is_target, bool exact) {
+  const char* colour = colour_of(is_target);
+  return fmt::format("set object rect from {},{} to {},{} fc rgb '{}' {} {} back\n", real(x0), real(y0),
+                     real(x1), real(y1), colour, fill(is_target, exact),
+                     exact ? "noborder" : fmt::format("border lc rgb '{}' dt 2", colour));
+}
+
+std::string shape_object(const PlaneShape& s, bool is_target, bool exact) {
+  const char* colour = colour_of(is_target);
+  const std::string style = fmt::format("fc rgb '{}' {} border lc rgb '{}'{} back clip\n", colour, fill(is_target, exact),
+                                        colour, exact ? "" : " dt 2");
   if (s.kind == PlaneShape::Kind::ellipse) {
-    return fmt::format(
-        "set object ellipse center {},{} size {},{} units xy fc rgb '{}' fs transparent solid 0.22 border "
-        "lc rgb '{}' back clip\n",
-        real(s.center[0]), real(s.center[1]), real(s.width), real(s.height), colour, colour);
+    return fmt::format("set object ellipse center {},{} size {},{} units xy {}", real(s.center[0]),
+                       real(s.center[1]), real(s.width), real(s.height), style);
   }
   std::string text = fmt::format("set object polygon from {},{}", real(s.vertices[0][0]), real(s.vertices[0][1]));
   for (std::size_t k = 1; k < s.vertices.size(); ++k)
     text += fmt::format(" to {},{}", real(s.vertices[k][0]), real(s.vertices[k][1]));
-  text += fmt::format(" to {},{} fc rgb '{}' fs transparent solid 0.22 border lc rgb '{}' back clip\n",
-                      real(s.vertices[0][0]), real(s.vertices[0][1]), colour, colour);
-  return text;
+  return text + fmt::format(" to {},{} {}", real(s.vertices[0][0]), real(s.vertices[0][1]), style);
 }
 
 std::string quoted(const std::string& s) {
   std::string out = "'";
   for (char c : s) out += c == '\'' ? std::string("''") : std::string(1, c);
   return out + "'";
+}
+
+/// A task's sets in drawing order, each with the name the notes use.
+struct NamedSet {
+  const Region* region;
+  bool is_target;
+  std::string name;
+};
+
+std::vector<NamedSet> named_sets(const task::Task& task) {
+  std::vector<NamedSet> sets{{&task.target(), true, "the target"}};
+  const bool several = task.unsafe().size() > 1;
+  for (std::size_t u = 0; u < task.unsafe().size(); ++u)
+    sets.push_back({&task.unsafe()[u], false, several ? fmt::format("unsafe set {}", u + 1) : "the unsafe set"});
+  return sets;
+}
+
+std::string member_name(const NamedSet& set, std::size_t member) {
+  return set.region->is_union() ? fmt::format("member {} of {}", member + 1, set.name) : set.name;
+}
+
+/// Which kinds of set a figure drew, for its legend.
+struct Drawn {
+  bool target = false, target_projection = false, unsafe = false, unsafe_projection = false;
+  void add(bool is_target, bool exact) {
+    (is_target ? (exact ? target : target_projection) : (exact ? unsafe : unsafe_projection)) = true;
+  }
+  std::string key() const {
+    std::string text;
+    auto entry = [&](bool drawn, bool is_target, bool exact, const char* title) {
+      if (!drawn) return;
+      const char* colour = colour_of(is_target);
+      text += fmt::format("keyentry with boxes {} {}lc rgb '{}' fc rgb '{}' title '{}', \\\n     ",
+                          fill(is_target, exact), exact ? "noborder " : "border ", colour, colour, title);
+    };
+    entry(target, true, true, "target");
+    entry(target_projection, true, false, "target (projection)");
+    entry(unsafe, false, true, "unsafe");
+    entry(unsafe_projection, false, false, "unsafe (projection)");
+    return text;
+  }
+};
+
+/// The legend as a plot of its own on the right of the figure, as tall as the figure: a key
+/// attached to one panel is cut to that panel's height and drops entries.
+std::string legend_plot(const std::string& entries, double top) {
+  return fmt::format(
+      "unset object\nunset arrow\nunset label\nunset border\nunset tics\nunset xlabel\nunset ylabel\n"
+      "unset title\nunset grid\nset xrange [0:1]\nset yrange [0:1]\n"
+      "set lmargin at screen 0.78\nset rmargin at screen 0.995\nset tmargin at screen {0}\n"
+      "set bmargin at screen 0.02\nset key at screen 0.78, screen {0} left top Left reverse samplen 2 spacing 1.2\n"
+      "plot NaN notitle, \\\n     {1}\n",
+      real(top), entries.substr(0, entries.rfind(", \\")));
 }
 
 }  // namespace
@@ -157,6 +239,7 @@ TrajectoryPlot plot_trajectories(const std::string& csv, const TrajectoryPlotOpt
   const double inf = std::numeric_limits<double>::infinity();
   std::vector<double> lo(static_cast<std::size_t>(n), inf), hi(static_cast<std::size_t>(n), -inf);
   int max_step = 1;
+  bool any_unsafe_mark = false, any_outside_mark = false;
   std::string data = "# step x1..xn in_target in_unsafe outside_limits; one block per trajectory\n";
   for (std::size_t t = 0; t < file.trajectories.size(); ++t) {
     const env::Trajectory& tr = file.trajectories[t];
@@ -170,8 +253,10 @@ TrajectoryPlot plot_trajectories(const std::string& csv, const TrajectoryPlotOpt
         lo[i] = std::min(lo[i], s[i]);
         hi[i] = std::max(hi[i], s[i]);
       }
-      data += fmt::format(" {:d} {:d} {:d}\n", tr.marks[k].in_target, tr.marks[k].in_unsafe,
-                          tr.marks[k].outside_limits);
+      const env::StateMarks& marks = tr.marks[k];
+      data += fmt::format(" {:d} {:d} {:d}\n", marks.in_target, marks.in_unsafe, marks.outside_limits);
+      any_unsafe_mark = any_unsafe_mark || marks.in_unsafe;
+      any_outside_mark = any_outside_mark || marks.outside_limits;
       max_step = std::max(max_step, static_cast<int>(k));
     }
     data += "\n\n";
@@ -199,6 +284,7 @@ TrajectoryPlot plot_trajectories(const std::string& csv, const TrajectoryPlotOpt
     range[i] = padded(a, b);
   }
 
+  const std::vector<NamedSet> sets = named_sets(task);
   const int count = static_cast<int>(file.trajectories.size());
   const bool labelled = count <= kLabelledTrajectories;
   auto colour = [&](int k) { return labelled ? std::string(kColours[k % kColours.size()]) : std::string("#b01f77b4"); };
@@ -211,70 +297,69 @@ TrajectoryPlot plot_trajectories(const std::string& csv, const TrajectoryPlotOpt
     trajectories_key = fmt::format("keyentry with lines lw 1 lc rgb '{}' title '{} trajectories', \\\n     ",
                                    colour(0), count);
   }
+  const std::string unsafe_marker_key =
+      any_unsafe_mark ? fmt::format("keyentry with points pt 2 ps 1.3 lw 2 lc rgb '{}' title 'state in an unsafe set', \\\n     ", kUnsafe)
+                      : std::string();
+  const std::string outside_marker_key =
+      any_outside_mark ? "keyentry with points pt 8 ps 1.3 lw 2 lc rgb '#000000' title 'outside the limits', \\\n     " : "";
   const std::string dat = quoted(stem + "-trajectories.dat");
-  const std::string projected = n > 2 ? " (sets projected)" : "";
+  const std::string trajectories_title = fmt::format("{} trajector{}", count, count == 1 ? "y" : "ies");
   TrajectoryPlot result;
 
   std::string gp = "# dsrl plot --trajectories: states over time and a phase portrait\n"
                    "set datafile missing 'nan'\nset grid back lc rgb '#dddddd'\n";
-  // States over time: one panel per coordinate.
+  // States over time: one panel per coordinate, placed by hand so the legend can have a column of
+  // the figure's full height.
   const int panel = n <= 3 ? 190 : 150;
-  gp += fmt::format("set terminal pngcairo size 960,{} font 'Sans,10'\nset output {}\n", panel * n + 90,
+  const int height = std::max(420, panel * n + 90);
+  const double top = 1.0 - 40.0 / height, bottom = 50.0 / height, slot = (top - bottom) / n;
+  gp += fmt::format("set terminal pngcairo size 960,{} font 'Sans,10'\nset output {}\n", height,
                     quoted(stem + "-states.png"));
-  gp += fmt::format("set multiplot layout {},1 title {} font 'Sans,12'\n", n,
-                    quoted(fmt::format("{}: states over the steps, {} trajector{}{}", task.name(), count,
-                                       count == 1 ? "y" : "ies", projected)));
+  gp += fmt::format("set multiplot title {} font 'Sans,12'\n",
+                    quoted(fmt::format("{}: states over the steps, {}", task.name(), trajectories_title)));
   gp += "set lmargin at screen 0.09\nset rmargin at screen 0.76\n";
   gp += fmt::format("set xrange [0:{}]\n", max_step);
-  // The legend names the state limit only where a panel draws it (inside that panel's range).
   bool limit_drawn = false;
-  if (task.state_limit()) {
-    for (int i = 0; i < n; ++i)
-      for (double v : {task.state_limit()->low()[i], task.state_limit()->high()[i]})
-        limit_drawn = limit_drawn || (v > range[i][0] && v < range[i][1]);
-  }
+  Drawn states_drawn;
   for (int i = 0; i < n; ++i) {
     gp += "unset object\nunset arrow\n";
+    gp += fmt::format("set tmargin at screen {}\nset bmargin at screen {}\n", real(top - i * slot),
+                      real(top - (i + 1) * slot + 0.045));
     gp += fmt::format("set yrange [{}:{}]\nset ylabel 'x{}'\n", real(range[i][0]), real(range[i][1]), i + 1);
-    auto bands = [&](const Region& r, const char* c) {
-      for (const auto& band : coordinate_bands(r, i)) {
-        const double a = std::max(band[0], range[i][0]), b = std::min(band[1], range[i][1]);
-        if (a <= b) gp += rectangle(0.0, a, max_step, b, c);
+    const std::array<int, 1> coordinate{i};
+    for (const NamedSet& set : sets) {
+      for (const Region& member : set.region->members()) {
+        const bool exact = decided_by(member, coordinate);
+        for (const auto& band : coordinate_bands(member, i)) {
+          const double a = std::max(band[0], range[i][0]), b = std::min(band[1], range[i][1]);
+          if (a > b) continue;
+          gp += rectangle(0.0, a, max_step, b, set.is_target, exact);
+          states_drawn.add(set.is_target, exact);
+        }
       }
-    };
-    bands(task.target(), kTarget);
-    for (const Region& u : task.unsafe()) bands(u, kUnsafe);
+    }
     if (task.state_limit()) {
       for (double v : {task.state_limit()->low()[i], task.state_limit()->high()[i]}) {
         if (v > range[i][0] && v < range[i][1]) {
+          limit_drawn = true;
           gp += fmt::format("set arrow from graph 0, first {0} to graph 1, first {0} nohead dt 2 lw 1.5 lc rgb '#555555'\n",
                             real(v));
         }
       }
     }
     gp += i + 1 == n ? "set xlabel 'step'\n" : "unset xlabel\n";
-    std::string key = "unset key\n";
-    std::string entries;
-    if (i == 0) {
-      key = "set key at screen 0.775, screen 0.97 left top Left reverse samplen 2 spacing 1.2\n";
-      entries = trajectories_key + fmt::format("keyentry with boxes fs transparent solid 0.3 fc rgb '{}' title 'target', \\\n     ", kTarget);
-      if (!task.unsafe().empty())
-        entries += fmt::format("keyentry with boxes fs transparent solid 0.3 fc rgb '{}' title 'unsafe', \\\n     ", kUnsafe);
-      entries += fmt::format("keyentry with points pt 2 ps 1.3 lw 2 lc rgb '{}' title 'state in an unsafe set', \\\n     ", kUnsafe);
-      entries += "keyentry with points pt 8 ps 1.3 lw 2 lc rgb '#000000' title 'outside the limits', \\\n     ";
-      if (limit_drawn)
-        entries += "keyentry with lines dt 2 lw 1.5 lc rgb '#555555' title 'state limit', \\\n     ";
-    }
-    gp += key;
+    gp += "unset key\n";
     const int column = 2 + i, unsafe_column = 2 + n + 1, outside_column = 2 + n + 2;
-    gp += "plot " + entries;
-    gp += fmt::format("for [k=0:{0}] {1} index k using 1:{2} with lines lw {3} lc rgb word(colours, k % {4} + 1) notitle, \\\n     ",
+    gp += fmt::format("plot for [k=0:{0}] {1} index k using 1:{2} with lines lw {3} lc rgb word(colours, k % {4} + 1) notitle, \\\n     ",
                       count - 1, dat, column, labelled ? 2 : 1, labelled ? kColours.size() : 1);
     gp += fmt::format("for [k=0:{0}] {1} index k using 1:(${2} > 0 ? ${3} : 1/0) with points pt 2 ps 1.3 lw 2 lc rgb '{4}' notitle, \\\n     ",
                       count - 1, dat, unsafe_column, column, kUnsafe);
     gp += fmt::format("for [k=0:{0}] {1} index k using 1:(${2} > 0 ? ${3} : 1/0) with points pt 8 ps 1.3 lw 2 lc rgb '#000000' notitle\n",
                       count - 1, dat, outside_column, column);
   }
+  std::string states_key = trajectories_key + states_drawn.key() + unsafe_marker_key + outside_marker_key;
+  if (limit_drawn) states_key += "keyentry with lines dt 2 lw 1.5 lc rgb '#555555' title 'state limit', \\\n     ";
+  gp += legend_plot(states_key, top);
   gp += "unset multiplot\n";
   std::string colours;
   if (labelled) {
@@ -286,42 +371,61 @@ TrajectoryPlot plot_trajectories(const std::string& csv, const TrajectoryPlotOpt
   gp = fmt::format("colours = '{}'\n", colours) + gp;
   result.figures.push_back(stem + "-states.png");
 
-  bool half_space_skipped = false;
   if (phase) {
     const int i = dims[0] - 1, j = dims[1] - 1;
     const PlotRect view{range[i][0], range[i][1], range[j][0], range[j][1]};
+    const std::array<int, 2> plane{i, j};
+    std::vector<std::string> not_drawn, outside;
+    std::string objects;
+    Drawn phase_drawn;
+    for (const NamedSet& set : sets) {
+      const auto members = set.region->members();
+      for (std::size_t m = 0; m < members.size(); ++m) {
+        bool projects_onto_plane = false;
+        const std::vector<PlaneShape> shapes = plane_shapes(members[m], i, j, view, &projects_onto_plane);
+        const bool exact = decided_by(members[m], plane);
+        for (const PlaneShape& s : shapes) objects += shape_object(s, set.is_target, exact);
+        if (!shapes.empty()) phase_drawn.add(set.is_target, exact);
+        if (projects_onto_plane) {
+          not_drawn.push_back(member_name(set, m));
+        } else if (shapes.empty()) {
+          outside.push_back(member_name(set, m));
+        }
+      }
+    }
+    const double caption_room = outside.empty() && not_drawn.empty() ? 0.0 : 0.05;
     gp += "reset\nset datafile missing 'nan'\nset grid back lc rgb '#dddddd'\n";
     gp += fmt::format("set terminal pngcairo size 900,640 font 'Sans,10'\nset output {}\n", quoted(stem + "-phase.png"));
+    gp += "set multiplot\n";
     gp += fmt::format("set title {} font 'Sans,12'\n",
-                      quoted(fmt::format("{}: x{} against x{}, {} trajector{}{}", task.name(), dims[1], dims[0], count,
-                                         count == 1 ? "y" : "ies", projected)));
+                      quoted(fmt::format("{}: x{} against x{}, {}", task.name(), dims[1], dims[0], trajectories_title)));
     gp += fmt::format("set xrange [{}:{}]\nset yrange [{}:{}]\nset xlabel 'x{}'\nset ylabel 'x{}'\n", real(view.x_lo),
                       real(view.x_hi), real(view.y_lo), real(view.y_hi), dims[0], dims[1]);
-    gp += "set lmargin at screen 0.10\nset rmargin at screen 0.74\n";
-    for (const PlaneShape& s : plane_shapes(task.target(), i, j, view, &half_space_skipped)) gp += shape_object(s, kTarget);
-    for (const Region& u : task.unsafe())
-      for (const PlaneShape& s : plane_shapes(u, i, j, view, &half_space_skipped)) gp += shape_object(s, kUnsafe);
-    gp += "set key at screen 0.755, screen 0.93 left top Left reverse samplen 2 spacing 1.2\n";
-    gp += "plot " + trajectories_key;
-    gp += fmt::format("keyentry with boxes fs transparent solid 0.3 fc rgb '{}' title 'target', \\\n     ", kTarget);
-    if (!task.unsafe().empty())
-      gp += fmt::format("keyentry with boxes fs transparent solid 0.3 fc rgb '{}' title 'unsafe', \\\n     ", kUnsafe);
-    gp += "keyentry with points pt 7 ps 1.2 lc rgb '#000000' title 'start', \\\n     ";
-    gp += fmt::format("keyentry with points pt 2 ps 1.3 lw 2 lc rgb '{}' title 'state in an unsafe set', \\\n     ", kUnsafe);
+    gp += fmt::format("set lmargin at screen 0.10\nset rmargin at screen 0.74\nset tmargin at screen 0.92\n"
+                      "set bmargin at screen {}\n", real(0.09 + caption_room));
+    gp += objects;
+    std::vector<std::string> caption;
+    if (!outside.empty()) caption.push_back(fmt::format("outside this view: {}", fmt::join(outside, ", ")));
+    if (!not_drawn.empty())
+      caption.push_back(fmt::format("not drawn (decided by other coordinates too): {}", fmt::join(not_drawn, ", ")));
+    if (!caption.empty())
+      gp += fmt::format("set label {} at screen 0.10, screen 0.025 left font 'Sans,9'\n",
+                        quoted(fmt::format("{}", fmt::join(caption, "; "))));
+    gp += "unset key\n";
     const int cx = 2 + i, cy = 2 + j, unsafe_column = 2 + n + 1;
-    gp += fmt::format("for [k=0:{0}] {1} index k using {2}:{3} with lines lw {4} lc rgb word(colours, k % {5} + 1) notitle, \\\n     ",
+    gp += fmt::format("plot for [k=0:{0}] {1} index k using {2}:{3} with lines lw {4} lc rgb word(colours, k % {5} + 1) notitle, \\\n     ",
                       count - 1, dat, cx, cy, labelled ? 2 : 1, labelled ? kColours.size() : 1);
     gp += fmt::format("for [k=0:{0}] {1} index k every ::0::0 using {2}:{3} with points pt 7 ps 1.2 lc rgb word(colours, k % {4} + 1) notitle, \\\n     ",
                       count - 1, dat, cx, cy, labelled ? kColours.size() : 1);
     gp += fmt::format("for [k=0:{0}] {1} index k using {2}:(${3} > 0 ? ${4} : 1/0) with points pt 2 ps 1.3 lw 2 lc rgb '{5}' notitle\n",
                       count - 1, dat, cx, unsafe_column, cy, kUnsafe);
+    const std::string phase_key = trajectories_key + phase_drawn.key() +
+                                  "keyentry with points pt 7 ps 1.2 lc rgb '#000000' title 'start', \\\n     " +
+                                  unsafe_marker_key;
+    gp += legend_plot(phase_key, 0.92);
+    gp += "unset multiplot\n";
     result.figures.push_back(stem + "-phase.png");
-    if (half_space_skipped) {
-      result.notes.push_back(fmt::format(
-          "{}-phase.png: a half-space that depends on coordinates other than x{} and x{} projects onto the "
-          "whole plane and is not drawn",
-          stem, dims[0], dims[1]));
-    }
+    for (const std::string& line : caption) result.notes.push_back(fmt::format("{}-phase.png: {}", stem, line));
   }
 
   write_file_atomically(stem + "-trajectories.dat", data);

@@ -3,6 +3,7 @@
 
 #include "dsrl/experiment/trajectory_plot.h"
 
+#include <fmt/format.h>
 #include <gtest/gtest.h>
 
 #include <fstream>
@@ -64,6 +65,35 @@ TEST(PlaneShapes, BallsAreDiscsBoxesAndHalfPlanesAreClippedPolygons) {
   EXPECT_TRUE(plane_shapes(Region(Ball(make_vector({5, 5, 0}), 0.5)), 0, 1, view).empty());  // outside
 }
 
+TEST(DecidedBy, OnlyWhenNoOtherCoordinateMatters) {
+  const std::array<int, 1> x1{0};
+  const std::array<int, 2> x1x2{0, 1};
+  struct Case {
+    Region member;
+    bool by_x1, by_x1x2;
+  };
+  const std::vector<Case> cases = {
+      // A ball over (x1, x2, x3) needs all three; over (x1, x2) the plane decides it.
+      {Region(Ball(make_vector({0, 0, 0}), 1)), false, false},
+      {Region(Ball(make_vector({0, 0}), 1)), false, true},
+      // x1 >= 1.6, any x2, x3: a slab of x1.
+      {Region(Box::with_infinite_bounds(make_vector({1.6, -kInf, -kInf}), make_vector({kInf, kInf, kInf}))), true, true},
+      // x1 >= 1.5 and x2 <= -1: a quadrant, decided by the plane, not by x1.
+      {Region(Box::with_infinite_bounds(make_vector({1.5, -kInf, -kInf}), make_vector({kInf, -1, kInf}))), false, true},
+      {Region(Box(make_vector({0, 0, 0}), make_vector({1, 1, 1}))), false, false},
+      {Region(HalfSpace(make_vector({2, 0, 0}), 1)), true, true},
+      {Region(HalfSpace(make_vector({1, 1, 0}), 1)), false, true},
+      {Region(HalfSpace(make_vector({0, 0, 1}), 1)), false, false},
+  };
+  for (std::size_t k = 0; k < cases.size(); ++k) {
+    EXPECT_EQ(decided_by(cases[k].member, x1), cases[k].by_x1) << k;
+    EXPECT_EQ(decided_by(cases[k].member, x1x2), cases[k].by_x1x2) << k;
+  }
+  EXPECT_THROW(decided_by(Region::union_of({cases[0].member, cases[4].member}), x1), InvalidArgument);
+  const std::array<int, 1> x4{3};
+  EXPECT_THROW(decided_by(cases[0].member, x4), InvalidArgument);
+}
+
 // The planar task with a target ball at (3, 0).
 std::string planar_toml() {
   return testing::planar_task_head(3) + "[target]\ncenter = [3, 0]\nradius = 0.5\n";
@@ -113,6 +143,101 @@ TEST(PlotTrajectories, NamesTheStateLimitOnlyWhereItIsDrawn) {
     const std::string script((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
     EXPECT_EQ(script.find("title 'state limit'") != std::string::npos, drawn) << limit;
   }
+}
+
+std::string read_text(const std::string& path) {
+  std::ifstream in(path);
+  return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+}
+
+// Straight lines from (0, y0) along x1, `steps` long, with their marks as the environment sets them.
+std::vector<env::Trajectory> lines_along_x1(const std::vector<double>& y0, int steps, bool mark_unsafe) {
+  std::vector<env::Trajectory> out;
+  for (double y : y0) {
+    env::Trajectory t;
+    for (int k = 0; k <= steps; ++k) {
+      t.states.push_back(make_vector({0.5 * k, y}));
+      t.marks.push_back(env::StateMarks{false, mark_unsafe && k == steps, false});
+      if (k > 0) {
+        t.actions.push_back(make_vector({1, 0}));
+        t.rewards.push_back(0.0);
+      }
+    }
+    out.push_back(std::move(t));
+  }
+  return out;
+}
+
+// The legend is the text after the last "plot NaN notitle" of each figure's part of the script.
+std::string legend_of(const std::string& script, const std::string& figure) {
+  const std::size_t begin = script.find(figure);
+  const std::size_t end = script.find("unset multiplot", begin);
+  const std::size_t key = script.rfind("plot NaN notitle", end);
+  EXPECT_NE(begin, std::string::npos) << figure;
+  EXPECT_GT(key, begin) << figure;
+  return script.substr(key, end - key);
+}
+
+TEST(PlotTrajectories, TheLegendListsEveryTrajectorySetAndMarkerDrawn) {
+  // A ball target: along x1 alone only its projection is drawn, on the (x1, x2) plane the disc
+  // itself. The unsafe slab x2 <= -1 is decided by x2 alone.
+  const task::Task task = task::task_from_toml(planar_toml() + R"([[unsafe]]
+low = [-inf, -inf]
+high = [inf, -1]
+)");
+  const std::vector<env::Trajectory> six = lines_along_x1({-0.5, -0.3, -0.1, 0.1, 0.3, 0.5}, 6, false);
+  const std::vector<int> labels = {0, 1, 2, 3, 4, 5};
+  const std::string dir = testing::make_temp_dir();
+  env::write_trajectories_csv_file(dir + "/t.csv", task, six, labels);
+  plot_trajectories(dir + "/t.csv");
+  const std::string script = read_text(dir + "/t-trajectories.gp");
+  const std::string states = legend_of(script, "t-states.png"), phase = legend_of(script, "t-phase.png");
+  for (const std::string& legend : {states, phase})
+    for (int k = 0; k < 6; ++k) EXPECT_NE(legend.find(fmt::format("title 'trajectory {}'", k)), std::string::npos) << k;
+  EXPECT_NE(states.find("title 'target (projection)'"), std::string::npos);
+  EXPECT_EQ(states.find("title 'target'"), std::string::npos);
+  EXPECT_NE(states.find("title 'unsafe'"), std::string::npos);
+  EXPECT_EQ(states.find("title 'unsafe (projection)'"), std::string::npos);
+  EXPECT_NE(phase.find("title 'target'"), std::string::npos);
+  EXPECT_EQ(phase.find("title 'target (projection)'"), std::string::npos);
+  EXPECT_NE(phase.find("title 'start'"), std::string::npos);
+  // No state was marked: no marker is named.
+  EXPECT_EQ(script.find("title 'state in an unsafe set'"), std::string::npos);
+  EXPECT_EQ(script.find("title 'outside the limits'"), std::string::npos);
+  // The title says nothing of projections: the legend names them.
+  EXPECT_EQ(script.find("projected"), std::string::npos);
+
+  // Nine trajectories are counted, not named; a marked state names its marker.
+  const std::vector<env::Trajectory> nine = lines_along_x1({-0.4, -0.3, -0.2, -0.1, 0, 0.1, 0.2, 0.3, 0.4}, 6, true);
+  const std::vector<int> nine_labels = {0, 1, 2, 3, 4, 5, 6, 7, 8};
+  env::write_trajectories_csv_file(dir + "/n.csv", task, nine, nine_labels);
+  plot_trajectories(dir + "/n.csv");
+  const std::string many = read_text(dir + "/n-trajectories.gp");
+  EXPECT_NE(legend_of(many, "n-states.png").find("title '9 trajectories'"), std::string::npos);
+  EXPECT_EQ(many.find("title 'trajectory 0'"), std::string::npos);
+  EXPECT_NE(legend_of(many, "n-states.png").find("title 'state in an unsafe set'"), std::string::npos);
+  EXPECT_NE(legend_of(many, "n-phase.png").find("title 'state in an unsafe set'"), std::string::npos);
+}
+
+TEST(PlotTrajectories, ThePhaseViewNamesTheSetsOutsideIt) {
+  // The data and the target span x2 in [-0.5, 0.5]; the half-plane x2 >= 2.5 lies beyond the
+  // view, the slab x1 >= 1.6 inside it.
+  const task::Task task = task::task_from_toml(planar_toml() + R"([[unsafe]]
+a = [0, -1]
+b = -2.5
+[[unsafe]]
+low = [1.6, -inf]
+high = [inf, inf]
+)");
+  const std::vector<int> labels = {0};
+  const std::string dir = testing::make_temp_dir();
+  env::write_trajectories_csv_file(dir + "/t.csv", task, lines_along_x1({0.2}, 6, false), labels);
+  const TrajectoryPlot plot = plot_trajectories(dir + "/t.csv");
+  ASSERT_EQ(plot.notes.size(), 1u);
+  EXPECT_NE(plot.notes[0].find("outside this view: unsafe set 1"), std::string::npos) << plot.notes[0];
+  EXPECT_EQ(plot.notes[0].find("unsafe set 2"), std::string::npos) << plot.notes[0];
+  const std::string script = read_text(dir + "/t-trajectories.gp");
+  EXPECT_NE(script.find("set label 'outside this view: unsafe set 1'"), std::string::npos);
 }
 
 }  // namespace

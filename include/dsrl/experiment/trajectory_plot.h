@@ -2,10 +2,15 @@
 // Pictures of closed-loop trajectories (what dsrl eval/rollout/simulate --trajectories write):
 // every state coordinate over the steps with the target and unsafe sets as bands, and a phase
 // portrait of two chosen coordinates with the sets drawn — balls as circles, boxes as rectangles,
-// half-planes as polygons, unbounded sets clipped to the plot. In more than two dimensions a set
-// is drawn as its projection onto the plotted coordinates (the band of a coordinate is the set's
-// extent along it), which is what the caption says. Rendered by gnuplot from a data file and a
-// script written beside the PNGs (so a figure can be restyled by hand).
+// half-planes as polygons, unbounded sets clipped to the plot. A set whose membership the plotted
+// coordinates decide alone is drawn solid; any other set only as its projection (its extent along
+// the coordinates), hatched and named so in the legend, because a state inside a projection may
+// be far from the set itself. The legend lists every trajectory (or says how many), every kind of
+// set and every marker drawn, and the phase portrait names the sets that lie outside its view.
+// Rendered by gnuplot from a data file and a script written beside the PNGs (so a figure can be
+// restyled by hand).
+
+#include <span>
 
 #include <array>
 #include <optional>
@@ -45,6 +50,12 @@ std::vector<Point2> clip_half_plane(const PlotRect& view, double ax, double ay, 
 /// The extent of `region` along state coordinate i, per member of a union: [lo, hi], infinite
 /// where the set is unbounded; none for a member that spans the whole axis.
 std::vector<std::array<double, 2>> coordinate_bands(const Region& region, int i);
+
+/// Whether membership in `member` (a ball, box or half-space, not a union) is decided by the
+/// given state coordinates (0-based) alone: a box unbounded in every other coordinate, a ball
+/// over no other coordinate, a half-space whose normal has no other component.
+/// @throws InvalidArgument if member is a union or a coordinate is out of range.
+bool decided_by(const Region& member, std::span<const int> coordinates);
 
 struct TrajectoryPlotOptions {
   std::string out_dir;  ///< where the figures go (default: the CSV's folder)
