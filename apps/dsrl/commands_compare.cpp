@@ -22,7 +22,7 @@ struct CompareOptions {
   int seeds = 3, jobs = 1;
   std::uint64_t seed = 0;
   std::int64_t steps = 0;
-  bool no_plot = false, json = false, plan_only = false;
+  bool no_plot = false, json = false, plan_only = false, overwrite = false;
 };
 
 std::vector<std::string> split_words(const std::string& text) {
@@ -58,6 +58,7 @@ void run_compare(const CompareOptions& c) {
   o.plot = !c.no_plot;
   o.progress = !c.json;
   o.plan_only = c.plan_only;
+  o.overwrite = c.overwrite;
   const experiment::ReproduceResult r = experiment::reproduce_table(o);
   if (c.plan_only) {
     fmt::print("planned the comparison's runs in {}/manifest.jsonl; run them (dsrl sweep run|slurm "
@@ -102,6 +103,8 @@ void add_compare(CLI::App& app) {
   cmd->add_flag("--no-plot", c->no_plot, "Skip the figures");
   cmd->add_flag("--plan-only", c->plan_only, "Only plan the runs (for dsrl sweep run or slurm)");
   cmd->add_flag("--json", c->json, "Print one JSON object (rows, optimal)");
+  cmd->add_flag("--overwrite", c->overwrite,
+                "Replace --out as a whole (without it, an earlier comparison there is reused)");
   cmd->callback([c] { run_compare(*c); });
 }
 

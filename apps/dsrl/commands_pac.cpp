@@ -254,6 +254,7 @@ void add_reproduce_pac(CLI::App& app) {
       ->capture_default_str()
       ->check(CLI::PositiveNumber);
   cmd->add_flag("!--no-plots", o.plots, "Do not run gnuplot");
+  cmd->add_flag("--overwrite", o.overwrite, "Replace --out (an earlier reproduction) as a whole");
   cmd->add_option("--epsilon1", c.epsilon1, "DGPQ eps1")->capture_default_str();
   cmd->add_option("--lipschitz", c.lipschitz, "DGPQ L_Q")->capture_default_str();
   cmd->add_option("--sigma2-tol", c.sigma2_tol, "DGPQ sigma^2_tol")->capture_default_str();

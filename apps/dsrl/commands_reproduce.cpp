@@ -36,6 +36,7 @@ struct TableOptions {
   bool no_plot = false;
   bool json = false;
   bool plan_only = false;
+  bool overwrite = false;
 };
 
 void run_table(int table, const TableOptions& t) {
@@ -60,6 +61,7 @@ void run_table(int table, const TableOptions& t) {
   o.plot = !t.no_plot;
   o.progress = !t.json;
   o.plan_only = t.plan_only;
+  o.overwrite = t.overwrite;
   const experiment::ReproduceResult r = experiment::reproduce_table(o);
   if (t.plan_only) {
     const std::string manifest = t.out + "/manifest.jsonl";
@@ -116,6 +118,8 @@ void add_table(CLI::App* reproduce, int table) {
   cmd->add_flag("--json", t->json, "Print one JSON object (rows, optimal)");
   cmd->add_flag("--plan-only", t->plan_only,
                 "Only write the runs' manifest (--out is a sweep: dsrl sweep run|slurm|status)");
+  cmd->add_flag("--overwrite", t->overwrite,
+                "Replace --out as a whole (without it, an earlier reproduction there is reused)");
   cmd->callback([t, table]() { run_table(table, *t); });
 }
 

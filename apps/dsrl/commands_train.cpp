@@ -1,6 +1,7 @@
 // dsrl train: a learner (SAC or DGPQ) on a task, in a run directory. Every option is a field of the
 // run configuration and a key of the TOML file given with --config; the command line wins over the
-// file. `dsrl train --out DIR --resume [--steps N]` continues a run from its own config.toml.
+// file. `dsrl train --out DIR --resume [--steps N]` continues a run from its own config.toml;
+// `--overwrite` replaces the run in DIR, which is refused otherwise.
 
 #include <fmt/format.h>
 
@@ -17,7 +18,7 @@ namespace {
 
 struct TrainFlags {
   std::string out, config, preset;
-  bool resume = false, json = false;
+  bool resume = false, overwrite = false, json = false;
 };
 
 nlohmann::json summary_json(const run::TrainSummary& s, const std::string& out) {
@@ -58,6 +59,7 @@ void run_train(const TrainFlags& flags, const RunConfigOptions& options) {
   const run::RunConfig config = options.apply(base);
   run::TrainOptions train;
   train.resume = flags.resume;
+  train.overwrite = flags.overwrite;
   train.progress_line = flags.json ? 0 : -1;
   const run::TrainSummary s = run::train(config, dir, train);
   if (flags.json) {
@@ -85,6 +87,8 @@ void add_train(CLI::App& app) {
                   "or paper (SB3's defaults; 200k steps on dcmotor, 1M on attitude); options given "
                   "beside it win");
   cmd->add_flag("--resume", flags->resume, "Continue the run in --out from its checkpoint");
+  cmd->add_flag("--overwrite", flags->overwrite,
+                "Replace the run in --out (swapped in as a whole at the first step)");
   cmd->add_flag("--json", flags->json, "Print one JSON object at the end (and no progress line)");
   cmd->callback([flags, options] { run_train(*flags, *options); });
 }

@@ -21,15 +21,24 @@ class Env(_Base):
     reached, collided, failed, deadline_safe (False until the episode ends), balance, and at the
     end of an episode outcome ('deadline-safe', 'collision', 'failure', 'miss'), is_success and
     episode_return. Stepping after the end of an episode raises dsrl.InvalidArgument.
+
+    observation_scale: the box the state entries are scaled by, a (low, high) pair or a
+    dsrl.Policy of a run (its input map); None takes the task's observation box. Give a run's
+    policy here to observe another task as that policy was trained to.
     """
 
     metadata = {"render_modes": []}
     render_mode = None
 
-    def __init__(self, task, reward="ds", obs="rmdp-compact", deadline=None, **reward_params):
+    def __init__(self, task, reward="ds", obs="rmdp-compact", deadline=None, *,
+                 observation_scale=None, **reward_params):
         _check_name("reward", reward)
         _check_name("obs", obs)
-        self._core = _dsrl.EnvCore(task, reward, obs, deadline, reward_params)
+        if hasattr(observation_scale, "observation_scale"):
+            observation_scale = observation_scale.observation_scale
+        if observation_scale is not None:
+            observation_scale = tuple(observation_scale)
+        self._core = _dsrl.EnvCore(task, reward, obs, deadline, reward_params, observation_scale)
         self.observation_space = spaces.observation_space(self._core.observation_dim)
         self.action_space = spaces.action_space(self._core)
 
@@ -81,12 +90,14 @@ class Env(_Base):
                 f"deadline={self.deadline})")
 
 
-def make_env(task, reward="ds", obs="rmdp-compact", deadline=None, **reward_params):
+def make_env(task, reward="ds", obs="rmdp-compact", deadline=None, *, observation_scale=None,
+             **reward_params):
     """An environment: task is a built-in name, a .toml path or a dsrl.Task; reward one of ds,
     ds-pac, pbrs, episodic, distance, stl, native; obs one of plain, time, rmdp, rmdp-compact;
-    deadline None for the task's; reward_params reach_reward, fail_reward, unsafe_weight,
-    unsafe_margin."""
-    return Env(task, reward=reward, obs=obs, deadline=deadline, **reward_params)
+    deadline None for the task's; observation_scale as for dsrl.Env; reward_params reach_reward,
+    fail_reward, unsafe_weight, unsafe_margin."""
+    return Env(task, reward=reward, obs=obs, deadline=deadline,
+               observation_scale=observation_scale, **reward_params)
 
 
 def _check_name(what, value):

@@ -77,17 +77,20 @@ def _split_config(config, overrides):
     return path, _fields(options), preset
 
 
-def train(config, out, *, resume=False, progress=None, **options):
+def train(config, out, *, resume=False, overwrite=False, progress=None, **options):
     """Trains a run in directory `out` (run::train) and returns it as a dsrl.Run.
 
     config: a dict whose keys are `dsrl train`'s option names ('task', 'steps', 'hidden',
     'buffer-size' or buffer_size, ..., 'preset'), or the path of a config.toml (a run's own, or
     one you wrote); keyword options override it. progress: True/False for the progress line on stderr
     (None: when stderr is a terminal). Ctrl-C stops training at a step and raises
-    KeyboardInterrupt; the last checkpoint is on disk and resume=True continues from it.
+    KeyboardInterrupt; the last checkpoint is on disk and resume=True continues from it. A
+    directory that holds a run is refused unless resume=True (continue it) or overwrite=True
+    (replace it); one that another process trains in is refused, naming its pid.
     """
     path, fields, preset = _split_config(config, options)
-    summary = _dsrl.train(path, fields, preset, os.fspath(out), bool(resume), progress)
+    summary = _dsrl.train(path, fields, preset, os.fspath(out), bool(resume),
+                          bool(overwrite), progress)
     return Run(out, summary)
 
 

@@ -158,6 +158,8 @@ struct PolicyHandle {
   std::optional<std::string> reward, observation;
   std::optional<int> deadline;
   std::optional<reward::RewardParameters> reward_parameters;
+  /// A run's input map: the box its state inputs are scaled by (env::EnvConfig::observation_scale).
+  std::optional<Box> observation_scale;
   std::string source;
   std::shared_ptr<run::LoadedRun> run;  ///< keeps a run's parameters alive
   std::unique_ptr<env::Policy> instance;  ///< for __call__
@@ -214,6 +216,7 @@ PolicyHandle load_policy(const std::string& dir, py::handle task, py::handle dea
   h.observation = env::to_string(run->env.config().observation);
   h.deadline = run->env.deadline();
   h.reward_parameters = run->env.config().reward_parameters;
+  h.observation_scale = run->env.observation_scale();
   h.source = dir;
   h.run = std::move(run);
   return h;
@@ -310,6 +313,9 @@ py::dict evaluate(py::handle policy, py::handle task_object, int points, py::han
     config.deadline = handle->deadline;
   if (reward_params.empty() && handle != nullptr && handle->reward_parameters)
     config.reward_parameters = *handle->reward_parameters;
+  // A run's policy scales its inputs as it was trained to, whatever task it is evaluated on.
+  if (handle != nullptr && handle->observation_scale)
+    config.observation_scale = *handle->observation_scale;
   const env::Env prototype(*task, config);
 
   eval::EvaluationConfig ec;
@@ -446,11 +452,12 @@ run::RunConfig make_config(py::handle path, const Fields& fields, const std::str
 }
 
 py::dict train(py::handle path, const Fields& fields, const std::string& preset,
-               const std::string& out, bool resume, py::handle progress) {
+               const std::string& out, bool resume, bool overwrite, py::handle progress) {
   const run::RunConfig config = make_config(path, fields, preset);
   require(!config.task.empty(), "train: the configuration names no task (give 'task')");
   run::TrainOptions options;
   options.resume = resume;
+  options.overwrite = overwrite;
   options.progress_line = progress.is_none() ? -1 : (progress.cast<bool>() ? 1 : 0);
   InterruptCheck check;
   options.callback = &check;
@@ -526,6 +533,15 @@ void bind_policies(py::module_& m) {
       .def_readonly("obs", &PolicyHandle::observation)
       .def_readonly("deadline", &PolicyHandle::deadline)
       .def_readonly("source", &PolicyHandle::source, "The run directory or ONNX file.")
+      .def_property_readonly(
+          "observation_scale",
+          [](const PolicyHandle& h) -> py::object {
+            if (!h.observation_scale) return py::none();
+            return py::make_tuple(to_numpy(h.observation_scale->low()),
+                                  to_numpy(h.observation_scale->high()));
+          },
+          "A run's input map: (low, high) of the box its state inputs are scaled by (None for an "
+          "ONNX network); dsrl.Env(..., observation_scale=policy) observes with it.")
       .def("__repr__", [](const PolicyHandle& h) {
         return fmt::format("Policy({} from '{}', {} inputs)", h.kind, h.source, h.observation_dim);
       });
@@ -542,7 +558,7 @@ void bind_policies(py::module_& m) {
         py::arg("seed"), py::arg("threads"), py::arg("max_iterations"), py::arg("max_starts"),
         py::arg("max_seconds"), py::arg("per_point"));
   m.def("train", &train, py::arg("config_path"), py::arg("fields"), py::arg("preset"), py::arg("out"),
-        py::arg("resume"), py::arg("progress"));
+        py::arg("resume"), py::arg("overwrite"), py::arg("progress"));
   m.def("config_toml",
         [](py::handle path, const Fields& fields, const std::string& preset) {
           return run::to_toml(make_config(path, fields, preset));

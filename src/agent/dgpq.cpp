@@ -23,7 +23,7 @@ void DgpqConfig::validate() const {
 std::vector<double> derived_feature_weights(const env::Env& env, bool relative_to_balance) {
   const task::Task& task = env.task();
   const auto& angles = task.features().angles;
-  const Vector obs_half = task.observation_box().half_width();
+  const Vector obs_half = env.observation_scale().half_width();
   const Vector init_half = task.initial().half_width();
   std::vector<double> w;
   w.reserve(static_cast<std::size_t>(env.observation_dim()));

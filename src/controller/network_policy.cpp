@@ -56,8 +56,8 @@ env::PolicyFactory network_policy(std::shared_ptr<const Network> network, const 
           what, task.name());
   Vector center, half_width;
   if (task.features().scale) {
-    center = task.observation_box().center();
-    half_width = task.observation_box().half_width();
+    center = env.observation_scale().center();
+    half_width = env.observation_scale().half_width();
   }
   const int n = task.state_dim();
   return [network = std::move(network), n, center, half_width]() -> std::unique_ptr<env::Policy> {

@@ -96,7 +96,7 @@ ExportedPolicy export_sac_policy(const nn::Mlp<float>& actor, const env::Env& en
 
   // obs_i = (x_i - c_i) / h_i for the state entries: W obs + b = (W D) x + (b - W D c).
   if (env.task().features().scale) {
-    const Box& box = env.task().observation_box();
+    const Box& box = env.observation_scale();
     Vector d = Vector::Ones(n), shift = Vector::Zero(n);
     for (int i = 0; i < env.task().state_dim(); ++i) {
       d[i] = 1.0 / box.half_width()[i];

@@ -2,6 +2,9 @@
 
 #include <fmt/format.h>
 
+#include <unistd.h>
+
+#include <atomic>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -75,7 +78,9 @@ void ArchiveReader::expect_done() const {
 }
 
 void write_file_atomically(const std::string& path, std::string_view text) {
-  const std::string tmp = path + ".tmp";
+  // One temporary per writer: two processes writing the same file never share one.
+  static std::atomic<std::uint64_t> counter{0};
+  const std::string tmp = fmt::format("{}.tmp-{}-{}", path, static_cast<long>(::getpid()), counter++);
   {
     std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
     if (!out) throw Error(fmt::format("{}: cannot write", tmp));
@@ -85,7 +90,10 @@ void write_file_atomically(const std::string& path, std::string_view text) {
   }
   std::error_code ec;
   std::filesystem::rename(tmp, path, ec);
-  if (ec) throw Error(fmt::format("{}: cannot replace ({})", path, ec.message()));
+  if (ec) {
+    std::filesystem::remove(tmp, ec);
+    throw Error(fmt::format("{}: cannot replace ({})", path, ec.message()));
+  }
 }
 
 std::string read_text_file(const std::string& path) {
@@ -111,20 +119,26 @@ void write_archive_file(const std::string& path, std::string_view magic, std::ui
   write_file_atomically(path, file);
 }
 
-std::string_view archive_payload(std::string_view file, std::string_view magic,
-                                 std::uint32_t version, const std::string& source) {
-  DSRL_ASSERT(magic.size() == kMagicSize);
+namespace {
+
+std::string_view payload_of(std::string_view file, std::string_view magic, std::uint32_t oldest,
+                            std::uint32_t version, const std::string& source,
+                            std::uint32_t* found) {
+  DSRL_ASSERT(magic.size() == kMagicSize && oldest <= version);
   if (file.size() < kHeaderSize + sizeof(std::uint64_t) || file.substr(0, kMagicSize) != magic)
     throw ParseError(fmt::format("{}: not a dsrl {} file", source, magic));
   std::uint32_t stored_version;
   std::uint64_t size;
   std::memcpy(&stored_version, file.data() + kMagicSize, sizeof stored_version);
   std::memcpy(&size, file.data() + kMagicSize + sizeof stored_version, sizeof size);
-  if (stored_version != version)
+  if (stored_version < oldest || stored_version > version)
     throw ParseError(fmt::format(
-        "{}: format version {}, this dsrl reads version {} (written by another dsrl version; "
+        "{}: format version {}, this dsrl reads {} (written by another dsrl version; "
         "train the run again)",
-        source, stored_version, version));
+        source, stored_version,
+        oldest == version ? fmt::format("version {}", version)
+                          : fmt::format("versions {} to {}", oldest, version)));
+  if (found != nullptr) *found = stored_version;
   if (size != file.size() - kHeaderSize - sizeof(std::uint64_t))
     throw ParseError(fmt::format("{}: truncated or has trailing bytes", source));
   const std::string_view payload = file.substr(kHeaderSize, size);
@@ -135,10 +149,24 @@ std::string_view archive_payload(std::string_view file, std::string_view magic,
   return payload;
 }
 
+}  // namespace
+
+std::string_view archive_payload(std::string_view file, std::string_view magic,
+                                 std::uint32_t version, const std::string& source) {
+  return payload_of(file, magic, version, version, source, nullptr);
+}
+
 std::string read_archive_file(const std::string& path, std::string_view magic,
                               std::uint32_t version) {
   const std::string file = read_text_file(path);
-  return std::string(archive_payload(file, magic, version, path));
+  return std::string(payload_of(file, magic, version, version, path, nullptr));
+}
+
+std::string read_archive_file(const std::string& path, std::string_view magic,
+                              std::uint32_t oldest, std::uint32_t version,
+                              std::uint32_t* found) {
+  const std::string file = read_text_file(path);
+  return std::string(payload_of(file, magic, oldest, version, path, found));
 }
 
 }  // namespace dsrl

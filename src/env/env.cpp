@@ -54,6 +54,17 @@ int observation_size(const task::Task& task, ObservationKind kind, int deadline)
   return 0;
 }
 
+const Box& checked_scale(const task::Task& task, const EnvConfig& config) {
+  if (!config.observation_scale) return task.observation_box();
+  const Box& box = *config.observation_scale;
+  require(box.dim() == task.state_dim(),
+          "observation scale: a box of dimension {} for task '{}' with {} states", box.dim(),
+          task.name(), task.state_dim());
+  require((box.high() - box.low()).minCoeff() > 0.0,
+          "observation scale: every coordinate needs a positive width");
+  return box;
+}
+
 int resolve_deadline(const task::Task& task, const std::optional<int>& requested) {
   if (!requested) return task.deadline();
   require(*requested >= 1, "deadline must be >= 1 (got {})", *requested);
@@ -73,8 +84,8 @@ Env::Env(task::Task task, EnvConfig config)
       action_(Vector::Zero(task_.actions().dim())),
       observation_(Vector::Zero(observation_dim_)),
       history_(static_cast<std::size_t>(deadline_), 0.0),
-      scale_center_(task_.observation_box().center()),
-      scale_half_width_(task_.observation_box().half_width()) {}
+      scale_center_(checked_scale(task_, config_).center()),
+      scale_half_width_(checked_scale(task_, config_).half_width()) {}
 
 Env::Env(const Env& other)
     : task_(other.task_),

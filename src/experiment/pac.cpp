@@ -7,6 +7,7 @@
 
 #include "dsrl/core/archive.h"
 #include "dsrl/core/error.h"
+#include "dsrl/core/output_directory.h"
 #include "dsrl/eval/evaluate.h"
 #include "dsrl/experiment/plot.h"
 #include "dsrl/run/directory.h"
@@ -52,7 +53,13 @@ PacResult reproduce_pac(const PacOptions& o) {
           o.run.reward);
   require(o.seeds >= 1, "reproduce pac: seeds must be >= 1 (got {})", o.seeds);
   const auto start = std::chrono::steady_clock::now();
-  std::filesystem::create_directories(o.out);
+  OutputDirectory out = OutputDirectory::open(
+      o.out, o.overwrite ? EarlierOutput::replace : EarlierOutput::refuse,
+      &OutputDirectory::holds_files, "reproduce pac",
+      fmt::format("reproduce pac: {} holds an earlier reproduction; --overwrite replaces it (or "
+                  "give another --out)",
+                  o.out));
+  out.commit();
   const task::Task task = task::load_task(o.run.task);
   run::RunConfig first = run::resolved(o.run, task);
   // The PAC statement's epsilon and delta are also what the theorem's settings and checks use.

@@ -8,6 +8,7 @@
 #include <nlohmann/json.hpp>
 
 #include "dsrl/core/error.h"
+#include "dsrl/core/output_directory.h"
 #include "dsrl/reward/reward.h"
 #include "dsrl/experiment/jobs.h"
 #include "dsrl/experiment/plot.h"
@@ -133,6 +134,16 @@ std::string output_stem(const ReproduceOptions& o) {
 ReproduceResult reproduce_table(const ReproduceOptions& o) {
   check_options(o);
   const auto start = Clock::now();
+  const char* command = o.table == 0 ? "compare" : "reproduce";
+  const bool is_sweep = std::filesystem::is_regular_file(std::filesystem::path(o.out) / "manifest.jsonl");
+  // Replaced at once: the new output shows at OUT as it is made.
+  OutputDirectory out = OutputDirectory::open(
+      o.out, o.overwrite ? EarlierOutput::replace : is_sweep ? EarlierOutput::keep : EarlierOutput::refuse,
+      &OutputDirectory::holds_files, command,
+      fmt::format("{}: {} holds files that are not an earlier {}'s (no manifest.jsonl); give another "
+                  "--out, or --overwrite to replace it",
+                  command, o.out, command));
+  out.commit();
   std::vector<Cell> cells = o.table == 0 ? o.cells : table_cells(o.table, o.observation);
   if (!o.deadlines.empty()) {
     std::erase_if(cells, [&](const Cell& c) {

@@ -1,9 +1,7 @@
 #include "dsrl/experiment/sweep.h"
 
-#include <fcntl.h>
 #include <fmt/format.h>
 #include <fmt/ranges.h>
-#include <sys/file.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -16,6 +14,7 @@
 
 #include "dsrl/core/archive.h"
 #include "dsrl/core/error.h"
+#include "dsrl/core/output_directory.h"
 #include "dsrl/core/toml.h"
 #include "dsrl/run/directory.h"
 #include "dsrl/task/registry.h"
@@ -398,6 +397,10 @@ Sweep plan_sweep(const std::string& dir, const std::vector<run::RunConfig>& conf
     entries.push_back(std::move(e));
   }
   const std::string manifest = (fs::path(dir) / "manifest.jsonl").string();
+  if (!fs::is_regular_file(manifest) && OutputDirectory::holds_files(dir))
+    throw Error(fmt::format("sweep plan: {} holds other files and no sweep (no manifest.jsonl); plan "
+                            "into a new or empty directory",
+                            dir));
   if (fs::is_regular_file(manifest)) {
     const std::string old = read_text_file(manifest);
     if (old != text && !replace) {
@@ -481,14 +484,6 @@ DoneCheck check_done(const Sweep& sweep, std::size_t index) {
 
 namespace internal {
 
-bool lock_is_held(const std::string& path) {
-  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
-  if (fd < 0) return false;
-  const bool held = ::flock(fd, LOCK_SH | LOCK_NB) != 0 && errno == EWOULDBLOCK;
-  ::close(fd);  // releases the shared lock, if taken
-  return held;
-}
-
 std::string last_error_line(const std::string& path) {
   std::error_code ec;
   if (!fs::is_regular_file(path, ec)) return "";
@@ -512,7 +507,7 @@ EntryStatus entry_status(const Sweep& sweep, std::size_t index) {
     return s;
   }
   s.resumable = dir.has_checkpoint();
-  if (internal::lock_is_held(sweep.lock_path(index))) {
+  if (FileLock::is_held(sweep.lock_path(index))) {
     s.state = EntryState::running;
   } else if (!done.mismatch.empty()) {
     s.state = EntryState::failed;

@@ -1,9 +1,7 @@
 #include "dsrl/experiment/sweep_run.h"
 
-#include <fcntl.h>
 #include <fmt/chrono.h>
 #include <fmt/format.h>
-#include <sys/file.h>
 #include <unistd.h>
 
 #include <cerrno>
@@ -17,6 +15,7 @@
 #include <thread>
 
 #include "dsrl/core/error.h"
+#include "dsrl/core/output_directory.h"
 #include "dsrl/experiment/jobs.h"
 #include "dsrl/run/directory.h"
 #include "dsrl/run/evaluate.h"
@@ -37,43 +36,9 @@ double seconds_since(Clock::time_point t0) {
 
 bool stop_requested(const std::atomic<bool>* stop) { return stop != nullptr && stop->load(); }
 
-// Holds an entry's lock file open with an exclusive flock; closing releases it.
-class EntryLock {
- public:
-  explicit EntryLock(const std::string& path) {
-    std::error_code ec;
-    fs::create_directories(fs::path(path).parent_path(), ec);
-    fd_ = ::open(path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
-    if (fd_ < 0)
-      throw Error(fmt::format("{}: cannot open the lock file ({})", path, std::strerror(errno)));
-  }
-  ~EntryLock() { ::close(fd_); }
-  EntryLock(const EntryLock&) = delete;
-  EntryLock& operator=(const EntryLock&) = delete;
-
-  /// Blocks until the lock is ours or a stop is requested (false then).
-  bool wait(const std::atomic<bool>* stop) {
-    while (::flock(fd_, LOCK_EX | LOCK_NB) != 0) {
-      if (errno != EWOULDBLOCK && errno != EINTR)
-        throw Error(fmt::format("flock failed ({})", std::strerror(errno)));
-      if (stop_requested(stop)) return false;
-      std::this_thread::sleep_for(std::chrono::milliseconds(200));
-    }
-    return true;
-  }
-  /// Tries for about a second: `dsrl sweep status` probes locks for an instant, and a worker
-  /// must not take that for another worker.
-  bool try_lock() {
-    for (int attempt = 0; attempt < 10; ++attempt) {
-      if (::flock(fd_, LOCK_EX | LOCK_NB) == 0) return true;
-      std::this_thread::sleep_for(std::chrono::milliseconds(100));
-    }
-    return false;
-  }
-
- private:
-  int fd_ = -1;
-};
+// How long a worker that does not wait tries for an entry's lock: `dsrl sweep status` probes locks
+// for an instant, and a worker must not take that for another worker.
+constexpr std::chrono::seconds kLockPatience{1};
 
 // Stops training when a stop is requested.
 class StopCallback final : public agent::Callback {
@@ -200,9 +165,14 @@ EntryOutcome run_entry(const Sweep& sweep, std::size_t index, const EntryRunOpti
   out.index = index;
   out.name = entry.name;
   try {
-    EntryLock lock(sweep.lock_path(index));
-    const bool ours =
-        options.locked == LockPolicy::wait ? lock.wait(options.stop) : lock.try_lock();
+    const std::string lock_path = sweep.lock_path(index);
+    std::error_code ec;
+    fs::create_directories(fs::path(lock_path).parent_path(), ec);
+    const std::optional<FileLock> lock =
+        options.locked == LockPolicy::wait
+            ? FileLock::acquire(lock_path, [&] { return stop_requested(options.stop); })
+            : FileLock::try_acquire(lock_path, kLockPatience);
+    const bool ours = lock.has_value();
     if (!ours) {
       out.action = options.locked == LockPolicy::wait ? EntryAction::stopped : EntryAction::locked;
     } else {

@@ -6,6 +6,7 @@
 
 #include "dsrl/core/archive.h"
 #include "dsrl/core/error.h"
+#include "dsrl/core/output_directory.h"
 #include "dsrl/task/registry.h"
 #include "dsrl/task/toml.h"
 
@@ -40,11 +41,18 @@ std::string RunDirectory::progress_path() const { return file("progress.csv"); }
 std::string RunDirectory::checkpoint_path() const { return file("checkpoint.dsrl"); }
 std::string RunDirectory::policy_path() const { return file("policy.dsrl"); }
 std::string RunDirectory::eval_path() const { return file("eval.json"); }
+std::string RunDirectory::lock_path() const { return file(OutputDirectory::kLockName); }
 
 bool RunDirectory::has_config() const { return fs::is_regular_file(config_path()); }
 bool RunDirectory::has_checkpoint() const { return fs::is_regular_file(checkpoint_path()); }
 bool RunDirectory::has_policy() const { return fs::is_regular_file(policy_path()); }
 bool RunDirectory::has_eval() const { return fs::is_regular_file(eval_path()); }
+bool RunDirectory::holds_run() const {
+  for (const std::string& p :
+       {config_path(), task_path(), progress_path(), checkpoint_path(), policy_path(), eval_path()})
+    if (fs::exists(p)) return true;
+  return false;
+}
 
 void RunDirectory::create() const {
   std::error_code ec;
@@ -138,23 +146,58 @@ std::string RunDirectory::read_checkpoint(const RunConfig& config, agent::Learne
   return run_state;
 }
 
+PolicyInputMap PolicyInputMap::of(const env::Env& env) {
+  const task::ObservationFeatures& f = env.task().features();
+  return {f.angles, f.scale, env.observation_scale()};
+}
+
 void RunDirectory::write_policy(const RunConfig& config, const agent::Learner& learner) const {
   ArchiveWriter out;
   out.put_string(result_hash(config));
   out.put(learner.counters().steps);
   out.put(learner.counters().episodes);
+  const PolicyInputMap inputs = PolicyInputMap::of(learner.environment());
+  std::vector<std::int32_t> angles(inputs.angles.begin(), inputs.angles.end());
+  out.put_array(angles);
+  out.put<std::uint8_t>(inputs.scale ? 1 : 0);
+  out.put_array(inputs.box.low().data(), static_cast<std::size_t>(inputs.box.dim()));
+  out.put_array(inputs.box.high().data(), static_cast<std::size_t>(inputs.box.dim()));
   agent::write_policy(learner, out);
   write_archive_file(policy_path(), kPolicyMagic, kPolicyVersion, out.bytes());
 }
 
 namespace {
 
-PolicyHeader read_header(ArchiveReader& in) {
+constexpr std::uint64_t kMaxStates = 1 << 16;
+
+PolicyInputMap read_input_map(ArchiveReader& in) {
+  const std::vector<std::int32_t> angles = in.get_vector<std::int32_t>("input angles", kMaxStates);
+  const auto scale = in.get<std::uint8_t>("input scale");
+  if (scale > 1) in.fail("input scale", "is neither 0 nor 1");
+  const std::vector<double> low = in.get_vector<double>("input box", kMaxStates);
+  Vector high(static_cast<Eigen::Index>(low.size()));
+  in.get_array(high.data(), low.size(), "input box");
+  for (std::int32_t a : angles)
+    if (a < 0 || static_cast<std::size_t>(a) >= low.size())
+      in.fail("input angles", fmt::format("names state {} of {}", a + 1, low.size()));
+  try {
+    Box box(Eigen::Map<const Vector>(low.data(), static_cast<Eigen::Index>(low.size())), high,
+            "input box");
+    if (box.dim() > 0 && (box.high() - box.low()).minCoeff() <= 0.0)
+      in.fail("input box", "has a coordinate of zero width");
+    return {std::vector<int>(angles.begin(), angles.end()), scale == 1, std::move(box)};
+  } catch (const InvalidArgument& e) {
+    in.fail("input box", e.what());
+  }
+}
+
+PolicyHeader read_header(ArchiveReader& in, std::uint32_t version) {
   PolicyHeader h;
   h.config_hash = in.get_string("config hash", 64);
   h.steps = in.get<std::int64_t>("steps");
   h.episodes = in.get<std::int64_t>("episodes");
   if (h.steps < 0 || h.episodes < 0) in.fail("steps", "is negative");
+  if (version >= 3) h.inputs = read_input_map(in);
   return h;
 }
 
@@ -164,18 +207,22 @@ PolicyHeader RunDirectory::read_policy_header() const {
   if (!has_policy())
     throw Error(fmt::format("{}: no policy (is '{}' a run directory of dsrl train?)",
                             policy_path(), path_));
-  const std::string payload = read_archive_file(policy_path(), kPolicyMagic, kPolicyVersion);
+  std::uint32_t version = 0;
+  const std::string payload = read_archive_file(policy_path(), kPolicyMagic, kOldestPolicyVersion,
+                                                kPolicyVersion, &version);
   ArchiveReader in(payload, policy_path());
-  return read_header(in);
+  return read_header(in, version);
 }
 
 agent::PolicyModel RunDirectory::read_policy(PolicyHeader* header) const {
   if (!has_policy())
     throw Error(fmt::format("{}: no policy (is '{}' a run directory of dsrl train?)",
                             policy_path(), path_));
-  const std::string payload = read_archive_file(policy_path(), kPolicyMagic, kPolicyVersion);
+  std::uint32_t version = 0;
+  const std::string payload = read_archive_file(policy_path(), kPolicyMagic, kOldestPolicyVersion,
+                                                kPolicyVersion, &version);
   ArchiveReader in(payload, policy_path());
-  const PolicyHeader h = read_header(in);
+  const PolicyHeader h = read_header(in, version);
   agent::PolicyModel model = agent::read_policy(in);
   in.expect_done();
   if (header != nullptr) *header = h;

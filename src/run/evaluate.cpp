@@ -1,10 +1,47 @@
 #include "dsrl/run/evaluate.h"
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 
 #include "dsrl/core/error.h"
+#include "dsrl/task/toml.h"
 
 namespace dsrl::run {
+
+namespace {
+
+std::string angle_text(const std::vector<int>& angles) {
+  if (angles.empty()) return "no angles";
+  std::vector<std::string> names;
+  for (int i : angles) names.push_back(fmt::format("x{}", i + 1));
+  return fmt::format("angles {}", fmt::join(names, ","));
+}
+
+// The input map the policy was trained with (older policy files: the run's own task's), checked
+// against the task it acts on now.
+PolicyInputMap policy_input_map(const RunDirectory& dir, const RunConfig& config,
+                                const PolicyHeader& header, const task::Task& task,
+                                std::vector<std::string>& notes) {
+  std::optional<PolicyInputMap> map = header.inputs;
+  if (!map) {
+    const task::Task own = dir.read_task(config).task;
+    map = PolicyInputMap{own.features().angles, own.features().scale, own.observation_box()};
+    if (own.name() != task.name() || task::task_to_toml(own) != task::task_to_toml(task))
+      notes.push_back(fmt::format("{} is older than input maps: its inputs are scaled by the run's "
+                                  "own task '{}'", dir.policy_path(), own.name()));
+  }
+  require(map->box.dim() == task.state_dim(),
+          "run '{}': its policy takes {} states, task '{}' has {}", dir.path(), map->box.dim(),
+          task.name(), task.state_dim());
+  require(map->angles == task.features().angles && map->scale == task.features().scale,
+          "run '{}': its policy observes {}{}, task '{}' {}{}: the controller's inputs would mean "
+          "something else",
+          dir.path(), angle_text(map->angles), map->scale ? "" : " unscaled", task.name(),
+          angle_text(task.features().angles), task.features().scale ? "" : " unscaled");
+  return *map;
+}
+
+}  // namespace
 
 LoadedRun open_run(const std::string& dir_path, const std::optional<std::string>& task_override,
                    const std::optional<int>& deadline, bool clip) {
@@ -39,6 +76,7 @@ LoadedRun open_run(const std::string& dir_path, const std::optional<std::string>
   }
   env::EnvConfig environment = env_config(config);
   environment.clip_actions = clip;
+  environment.observation_scale = policy_input_map(dir, config, header, task.task, notes).box;
   env::Env env(std::move(task.task), environment);
   require(policy.observation_dim == env.observation_dim(),
           "run '{}': its policy takes {} inputs, its environment gives {}", dir_path,

@@ -56,15 +56,13 @@ const std::vector<std::string>& common_progress_columns() {
 
 bool is_timing_column(std::string_view name) { return name == "wall_s" || name == "steps_per_s"; }
 
-ProgressWriter::ProgressWriter(std::string path, std::vector<std::string> columns)
-    : path_(std::move(path)), columns_(std::move(columns)), file_(nullptr, &std::fclose) {
-  file_.reset(std::fopen(path_.c_str(), "a"));
-  if (!file_) throw Error(fmt::format("{}: cannot append", path_));
-}
+ProgressWriter::ProgressWriter(std::string path, std::vector<std::string> columns, std::string text)
+    : path_(std::move(path)), columns_(std::move(columns)), text_(std::move(text)) {}
 
 ProgressWriter ProgressWriter::create(const std::string& path, std::vector<std::string> columns) {
-  write_file_atomically(path, fmt::format("{}\n", fmt::join(columns, ",")));
-  return ProgressWriter(path, std::move(columns));
+  std::string text = fmt::format("{}\n", fmt::join(columns, ","));
+  write_file_atomically(path, text);
+  return ProgressWriter(path, std::move(columns), std::move(text));
 }
 
 ProgressWriter ProgressWriter::resume(const std::string& path, std::vector<std::string> columns,
@@ -90,7 +88,7 @@ ProgressWriter ProgressWriter::resume(const std::string& path, std::vector<std::
     start = end + 1;
   }
   write_file_atomically(path, kept);
-  return ProgressWriter(path, std::move(columns));
+  return ProgressWriter(path, std::move(columns), std::move(kept));
 }
 
 void ProgressWriter::append(const std::vector<double>& values) {
@@ -109,8 +107,8 @@ void ProgressWriter::append(const std::vector<double>& values) {
     }
   }
   row.push_back('\n');
-  if (std::fputs(row.c_str(), file_.get()) < 0 || std::fflush(file_.get()) != 0)
-    throw Error(fmt::format("{}: writing a progress row failed", path_));
+  text_ += row;
+  write_file_atomically(path_, text_);
 }
 
 std::size_t ProgressTable::column_index(std::string_view name) const {

@@ -12,6 +12,7 @@
 #include "dsrl/agent/dgpq_theorem.h"
 #include "dsrl/agent/sac_learner.h"
 #include "dsrl/core/error.h"
+#include "dsrl/core/output_directory.h"
 #include "dsrl/eval/evaluate.h"
 #include "dsrl/run/progress.h"
 #include "dsrl/task/registry.h"
@@ -194,6 +195,8 @@ std::unique_ptr<agent::Learner> make_learner(const RunConfig& config, const env:
 
 TrainSummary train(const RunConfig& given, const RunDirectory& dir, const TrainOptions& options) {
   given.validate();
+  require(!(options.resume && options.overwrite),
+          "train: --resume continues the run in {}, --overwrite replaces it: give one", dir.path());
   const RunTask run_task =
       options.resume ? dir.read_task(given) : RunTask{task::load_task(given.task), {}};
   const RunConfig config = resolved(given, run_task.task);
@@ -205,6 +208,15 @@ TrainSummary train(const RunConfig& given, const RunDirectory& dir, const TrainO
   for (const std::string& name : learner->metric_names()) columns.push_back(name);
   RunState state;
   std::optional<ProgressWriter> log;
+  OutputDirectory out = OutputDirectory::open(
+      dir.path(),
+      options.resume      ? EarlierOutput::keep
+      : options.overwrite ? EarlierOutput::replace
+                          : EarlierOutput::refuse,
+      [](const std::string& path) { return RunDirectory(path).holds_run(); }, "train",
+      fmt::format("train: {} holds a run already: --resume continues it, --overwrite replaces it "
+                  "(or give another --out)",
+                  dir.path()));
   if (options.resume) {
     const std::string bytes = dir.read_checkpoint(config, *learner);
     ArchiveReader state_reader(bytes, dir.checkpoint_path());
@@ -213,12 +225,15 @@ TrainSummary train(const RunConfig& given, const RunDirectory& dir, const TrainO
             "train: the run has done {} {}s already, more than the {} asked for",
             learner->progress(), agent::to_string(learner->unit()), until);
     log.emplace(ProgressWriter::resume(dir.progress_path(), columns, learner->counters().steps));
+    dir.write_config(config);
   } else {
-    dir.create();
-    dir.write_task(run_task.task);
-    log.emplace(ProgressWriter::create(dir.progress_path(), columns));
+    const RunDirectory first(out.target());
+    first.write_task(run_task.task);
+    ProgressWriter::create(first.progress_path(), columns);
+    first.write_config(config);
+    out.commit();
+    log.emplace(ProgressWriter::resume(dir.progress_path(), columns, 0));
   }
-  dir.write_config(config);
 
   const bool show = options.progress_line == 1 || (options.progress_line == -1 && isatty(2) != 0);
   RunKeeper keeper(config, dir, env, until, state, *log, options.callback, show);

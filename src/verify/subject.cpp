@@ -18,7 +18,7 @@ NetworkPrecision precision_for(const env::Env& env) {
   p.input_shift = Vector::Zero(env.observation_dim());
   const task::Task& task = env.task();
   if (task.features().scale && task.features().angles.empty()) {
-    p.input_shift.head(task.state_dim()) = task.observation_box().center();
+    p.input_shift.head(task.state_dim()) = env.observation_scale().center();
   }
   return p;
 }
@@ -28,8 +28,8 @@ NetworkPrecision precision_for(const env::Env& env) {
 NetworkPolicy::NetworkPolicy(const controller::Network& network, const env::Env& env)
     : network_(std::make_shared<const controller::Network>(network)),
       evaluator_(*network_),
-      center_(env.task().observation_box().center()),
-      half_width_(env.task().observation_box().half_width()),
+      center_(env.observation_scale().center()),
+      half_width_(env.observation_scale().half_width()),
       state_dim_(env.task().state_dim()),
       scaled_(env.task().features().scale),
       input_(network.input_size()),

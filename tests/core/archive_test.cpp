@@ -85,7 +85,8 @@ TEST(ArchiveFile, FramesChecksAndRejects) {
             }).find("truncated"),
             std::string::npos);
   EXPECT_THROW(read_archive_file(dir + "/missing", "DSRLTEST", 3), Error);
-  EXPECT_FALSE(std::filesystem::exists(path + ".tmp"));
+  for (const auto& entry : std::filesystem::directory_iterator(dir))
+    EXPECT_EQ(entry.path().filename().string().find(".tmp"), std::string::npos) << entry.path();
 }
 
 }  // namespace

@@ -9,6 +9,9 @@
 #include <filesystem>
 #include <limits>
 
+#include "dsrl/agent/sac_learner.h"
+#include "dsrl/controller/policy.h"
+#include "dsrl/core/archive.h"
 #include "dsrl/core/error.h"
 #include "dsrl/run/evaluate.h"
 #include "dsrl/run/export.h"
@@ -171,6 +174,122 @@ TEST(TrajectoryText, HeaderNamesTheColumnsAndRowsCarryTheMarks) {
   EXPECT_EQ(j.at("diverged_at_step"), 2);
   EXPECT_EQ(j.at("actions").size(), 2u);
   EXPECT_EQ(j.at("in_target"), (nlohmann::json{false, true}));
+}
+
+
+// ---- a run's controller is the same function on any task ------------------------------------------
+
+// The run's task file with only its initial box narrowed.
+std::string narrowed_task(const std::string& run, const std::string& low, const std::string& high) {
+  std::string text = read_text_file(RunDirectory(run).task_path());
+  const std::size_t at = text.find("[initial]\nlow = ");
+  EXPECT_NE(at, std::string::npos) << text;
+  const std::size_t end = text.find("\n", text.find("\nhigh = ", at) + 1);
+  text.replace(at, end - at, "[initial]\nlow = " + low + "\nhigh = " + high);
+  const std::string path = testing::make_temp_dir() + "/narrow.toml";
+  write_file_atomically(path, text);
+  return path;
+}
+
+std::vector<env::Trajectory> from_state(const LoadedRun& run, const Vector& s0) {
+  return trajectories_of(run.env, run.policy.factory, {s0}, {0});
+}
+
+TEST(OpenRun, AnotherTaskChangesTheInitialStatesNotTheController) {
+  const std::string run = tiny_run();
+  const std::string other = narrowed_task(run, "[1.0, -0.2, -2.0]", "[2.0, 0.2, 2.0]");
+  const LoadedRun own = open_run(run);
+  const LoadedRun moved = open_run(run, other);
+  // The narrowed task scales by another box of its own; the run keeps the box it was trained with.
+  ASSERT_NE(moved.env.task().observation_box().low(), own.env.task().observation_box().low());
+  EXPECT_EQ(moved.env.task().initial().low(), make_vector({1.0, -0.2, -2.0}));
+  EXPECT_EQ(moved.env.observation_scale().low(), own.env.task().observation_box().low());
+  EXPECT_EQ(moved.env.observation_scale().high(), own.env.task().observation_box().high());
+
+  // The same closed loop from a state of the narrowed box, step by step.
+  const Vector s0 = make_vector({1.5, 0.1, -1.0});
+  const env::Trajectory a = from_state(own, s0).front(), b = from_state(moved, s0).front();
+  ASSERT_EQ(a.actions.size(), b.actions.size());
+  for (std::size_t k = 0; k < a.actions.size(); ++k) {
+    EXPECT_EQ(a.actions[k], b.actions[k]) << "step " << k;
+    EXPECT_EQ(a.states[k], b.states[k]) << "step " << k;
+  }
+
+  // The ONNX export (the state unscaled) acts on the narrowed task as the run does.
+  const std::string onnx = testing::make_temp_dir() + "/p.onnx";
+  ExportOptions options;
+  options.out = onnx;
+  options.verifier_files = false;
+  export_run(run, options);
+  ControllerSpec spec;
+  spec.onnx = onnx;
+  spec.task = other;
+  const Controller imported = open_controller(spec);
+  const env::Trajectory c =
+      trajectories_of(imported.env, imported.policy, {s0}, {0}).front();
+  ASSERT_FALSE(c.actions.empty());
+  EXPECT_NEAR(c.actions[0][0], a.actions[0][0], 1e-4 * (1.0 + std::abs(a.actions[0][0])));
+
+  // What certify and falsify bound: the folded network is the same on either task.
+  const controller::Network n_own =
+      controller::export_sac_policy(own.policy.sac->actor, own.env).network;
+  const controller::Network n_moved =
+      controller::export_sac_policy(moved.policy.sac->actor, moved.env).network;
+  ASSERT_EQ(n_own.layers().size(), n_moved.layers().size());
+  for (std::size_t i = 0; i < n_own.layers().size(); ++i) {
+    EXPECT_EQ(n_own.layers()[i].weight, n_moved.layers()[i].weight) << "layer " << i;
+    EXPECT_EQ(n_own.layers()[i].bias, n_moved.layers()[i].bias) << "layer " << i;
+  }
+}
+
+TEST(OpenRun, OlderPolicyFilesAreScaledByTheRunsOwnTask) {
+  const std::string run = testing::make_temp_dir() + "/old";
+  fs::copy(tiny_run(), run, fs::copy_options::recursive);
+  const RunDirectory dir(run);
+  // A version-2 file: the same policy without the input map.
+  const std::string payload = read_archive_file(dir.policy_path(), "DSRLPLCY", kPolicyVersion);
+  ArchiveReader in(payload, dir.policy_path());
+  in.get_string("config hash", 64);
+  in.get<std::int64_t>("steps");
+  in.get<std::int64_t>("episodes");
+  const std::size_t header_end = payload.size() - in.remaining();
+  in.get_vector<std::int32_t>("angles", 64);
+  in.get<std::uint8_t>("scale");
+  in.get_vector<double>("low", 64);
+  in.get_vector<double>("high", 64);
+  const std::size_t map_end = payload.size() - in.remaining();
+  write_archive_file(dir.policy_path(), "DSRLPLCY", 2,
+                     payload.substr(0, header_end) + payload.substr(map_end));
+  EXPECT_FALSE(dir.read_policy_header().inputs.has_value());
+
+  const std::string other = narrowed_task(run, "[1.0, -0.2, -2.0]", "[2.0, 0.2, 2.0]");
+  const LoadedRun moved = open_run(run, other);
+  const LoadedRun own = open_run(tiny_run());
+  EXPECT_EQ(moved.env.observation_scale().low(), own.env.task().observation_box().low());
+  bool noted = false;
+  for (const std::string& note : moved.notes) noted |= note.find("older than input maps") != std::string::npos;
+  EXPECT_TRUE(noted);
+  const Vector s0 = make_vector({1.5, 0.1, -1.0});
+  EXPECT_EQ(from_state(moved, s0).front().actions, from_state(own, s0).front().actions);
+}
+
+TEST(OpenRun, ATaskThatObservesOtherAnglesIsRefused) {
+  const std::string run = tiny_run();
+  std::string text = read_text_file(RunDirectory(run).task_path());
+  const std::string path = testing::make_temp_dir() + "/angles.toml";
+  const std::size_t at = text.find("[observation]");
+  if (at == std::string::npos) {
+    text += "\n[observation]\nangles = [1]\n";
+  } else {
+    text.insert(text.find('\n', at) + 1, "angles = [1]\n");
+  }
+  write_file_atomically(path, text);
+  try {
+    open_run(run, path);
+    ADD_FAILURE() << "a task with other angles was accepted";
+  } catch (const InvalidArgument& e) {
+    EXPECT_NE(std::string(e.what()).find("angles"), std::string::npos) << e.what();
+  }
 }
 
 }  // namespace

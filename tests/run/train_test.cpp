@@ -6,6 +6,7 @@
 
 #include <gtest/gtest.h>
 #include <sys/wait.h>
+#include <fmt/format.h>
 #include <unistd.h>
 
 #include <csignal>
@@ -15,6 +16,7 @@
 
 #include "dsrl/core/archive.h"
 #include "dsrl/core/error.h"
+#include "dsrl/core/output_directory.h"
 #include "dsrl/run/evaluate.h"
 #include "dsrl/run/progress.h"
 #include "support/scratch.h"
@@ -256,6 +258,223 @@ TEST(EvaluateRun, DgpqRunsAreEvaluatedLikeSacRuns) {
   EXPECT_DOUBLE_EQ(e.result.ds_rate, 1.0);  // the chain has one initial state, which it learned
   EXPECT_EQ(e.record["agent"], "dgpq");
   EXPECT_EQ(RunDirectory(dir).read_eval()["ds_rate"], 1.0);
+}
+
+
+// ---- the run directory as one writer's, never clobbered ------------------------------------------
+
+// Blocks in training (after the first step) until killed, having said so on a pipe.
+class Hold : public agent::Callback {
+ public:
+  explicit Hold(int fd) : fd_(fd) {}
+  bool on_step(agent::Learner& /*learner*/) override {
+    const char c = 'y';
+    [[maybe_unused]] const ssize_t n = write(fd_, &c, 1);
+    while (true) pause();
+  }
+
+ private:
+  int fd_;
+};
+
+std::string error_of(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const Error& e) {
+    return e.what();
+  }
+  return "";
+}
+
+// Directories beside `dir` other than `dir` itself.
+std::vector<std::string> siblings(const std::string& dir) {
+  std::vector<std::string> out;
+  const std::filesystem::path p(dir);
+  for (const auto& e : std::filesystem::directory_iterator(p.parent_path()))
+    if (e.path().filename() != p.filename()) out.push_back(e.path().filename().string());
+  return out;
+}
+
+TEST(Train, AFinishedRunIsRefusedUnlessResumedOrOverwritten) {
+  const RunDirectory dir(testing::make_temp_dir() + "/run");
+  RunConfig c = pendulum_config();
+  c.steps = 200;
+  train(c, dir, quiet());
+  const std::string policy = read_text_file(dir.policy_path());
+  RunConfig other = c;
+  other.seed = 6;
+  other.reward = "distance";
+  const std::string refused = error_of([&] { train(other, dir, quiet()); });
+  EXPECT_NE(refused.find("holds a run already"), std::string::npos) << refused;
+  EXPECT_NE(refused.find("--resume"), std::string::npos) << refused;
+  EXPECT_NE(refused.find("--overwrite"), std::string::npos) << refused;
+  EXPECT_EQ(read_text_file(dir.policy_path()), policy);
+  EXPECT_EQ(dir.read_config().seed, 5u);
+
+  TrainOptions both = quiet();
+  both.resume = both.overwrite = true;
+  EXPECT_THROW(train(c, dir, both), InvalidArgument);
+
+  TrainOptions overwrite = quiet();
+  overwrite.overwrite = true;
+  train(other, dir, overwrite);
+  EXPECT_EQ(dir.read_config().seed, 6u);
+  EXPECT_EQ(dir.read_config().reward, "distance");
+  EXPECT_EQ(dir.read_policy_header().config_hash, result_hash(dir.read_config()));
+  EXPECT_EQ(read_progress(dir.progress_path()).rows.size(), 1u);  // eval-every 200
+  EXPECT_TRUE(siblings(dir.path()).empty());
+  // Overwriting where there is no run is a plain train.
+  const RunDirectory fresh(testing::make_temp_dir() + "/fresh");
+  train(c, fresh, overwrite);
+  EXPECT_EQ(read_text_file(fresh.policy_path()), policy);
+}
+
+TEST(Train, ASecondWriterIsRefusedNamingTheFirstOnesPid) {
+  const RunDirectory dir(testing::make_temp_dir() + "/run");
+  RunConfig c = pendulum_config();
+  c.steps = 200;
+  int ready[2];
+  ASSERT_EQ(pipe(ready), 0);
+  const pid_t child = fork();
+  ASSERT_GE(child, 0);
+  if (child == 0) {
+    Hold hold(ready[1]);
+    TrainOptions o = quiet();
+    o.callback = &hold;
+    train(c, dir, o);
+    _exit(0);
+  }
+  char byte = 0;
+  ASSERT_EQ(read(ready[0], &byte, 1), 1);
+  const std::string pid = "process " + std::to_string(child);
+  for (int mode = 0; mode < 3; ++mode) {
+    TrainOptions o = quiet();
+    o.resume = mode == 1;
+    o.overwrite = mode == 2;
+    const std::string refused = error_of([&] { train(c, dir, o); });
+    EXPECT_NE(refused.find(pid), std::string::npos) << mode << ": " << refused;
+  }
+  kill(child, SIGKILL);
+  int status = 0;
+  waitpid(child, &status, 0);
+  close(ready[0]);
+  close(ready[1]);
+  // The kernel released the lock of the killed writer: the run (without a checkpoint) can be
+  // replaced at once.
+  TrainOptions overwrite = quiet();
+  overwrite.overwrite = true;
+  EXPECT_EQ(train(c, dir, overwrite).steps, 200);
+}
+
+TEST(Train, AnOverwriteKilledAnywhereLeavesTheOldRunOrTheNewOne) {
+  const std::string root = testing::make_temp_dir();
+  RunConfig old_config = pendulum_config();
+  old_config.steps = 200;
+  old_config.eval_every = 100;
+  const RunDirectory original(root + "/original");
+  train(old_config, original, quiet());
+  const std::string old_hash = result_hash(original.read_config());
+  const std::string old_policy = read_text_file(original.policy_path());
+  RunConfig new_config = old_config;
+  new_config.seed = 9;
+  new_config.steps = 300;
+
+  int old_seen = 0, new_seen = 0;
+  // Kills by the clock (before, during or after the swap) and at steps (while the new run trains).
+  const std::vector<int> delays_us = {0, 500, 2000, 5000, 10000, 20000, 50000, 100000, 200000};
+  const std::vector<std::int64_t> kill_steps = {1, 150, 250};
+  for (std::size_t trial = 0; trial < delays_us.size() + kill_steps.size(); ++trial) {
+    const std::string path = fmt::format("{}/trial-{}/run", root, trial);
+    std::filesystem::create_directories(std::filesystem::path(path).parent_path());
+    std::filesystem::copy(original.path(), path, std::filesystem::copy_options::recursive);
+    const RunDirectory dir(path);
+    const bool by_step = trial >= delays_us.size();
+    const pid_t child = fork();
+    ASSERT_GE(child, 0);
+    if (child == 0) {
+      KillAt kill(by_step ? kill_steps[trial - delays_us.size()] : 1 << 30);
+      TrainOptions o = quiet();
+      o.overwrite = true;
+      o.callback = &kill;
+      train(new_config, dir, o);
+      _exit(0);
+    }
+    if (!by_step) {
+      usleep(static_cast<useconds_t>(delays_us[trial]));
+      kill(child, SIGKILL);
+    }
+    int status = 0;
+    ASSERT_EQ(waitpid(child, &status, 0), child);
+    ASSERT_TRUE(std::filesystem::is_directory(path)) << trial;
+    const RunConfig found = dir.read_config();
+    if (found.seed == old_config.seed) {
+      ++old_seen;
+      EXPECT_EQ(result_hash(found), old_hash) << trial;
+      EXPECT_EQ(read_text_file(dir.policy_path()), old_policy) << trial;
+      EXPECT_EQ(read_progress(dir.progress_path()).rows.size(), 2u) << trial;
+      EXPECT_TRUE(dir.has_checkpoint()) << trial;
+    } else {
+      ++new_seen;
+      ASSERT_EQ(found.seed, new_config.seed) << trial;
+      EXPECT_EQ(read_text_file(dir.task_path()), read_text_file(original.task_path())) << trial;
+      const ProgressTable progress = read_progress(dir.progress_path());
+      if (dir.has_policy()) {
+        EXPECT_EQ(dir.read_policy_header().config_hash, result_hash(found)) << trial;
+        // The policy is written just after its progress row: one of the rows is its own.
+        const std::vector<double> steps = progress.column("step");
+        EXPECT_NE(std::find(steps.begin(), steps.end(),
+                            static_cast<double>(dir.read_policy_header().steps)),
+                  steps.end())
+            << trial;
+      } else {
+        EXPECT_LE(progress.rows.size(), 1u) << trial;  // killed before its first checkpoint
+      }
+    }
+    // What may be left beside it is the sibling of the killed process, no other directory.
+    for (const std::string& name : siblings(path))
+      EXPECT_EQ(name, fmt::format("run.dsrl-replace-{}", child)) << trial;
+    EXPECT_FALSE(FileLock::is_held(dir.lock_path())) << trial;
+  }
+  RecordProperty("old_seen", old_seen);
+  RecordProperty("new_seen", new_seen);
+  EXPECT_EQ(old_seen + new_seen, static_cast<int>(delays_us.size() + kill_steps.size()));
+  EXPECT_GE(new_seen, static_cast<int>(kill_steps.size()));  // the kills at steps come after the swap
+}
+
+TEST(Train, ReadersSeeWholeFilesWhileARunWrites) {
+  const RunDirectory dir(testing::make_temp_dir() + "/run");
+  RunConfig c = pendulum_config();
+  c.steps = 100;
+  c.eval_every = 20;
+  c.eval_points = 1;
+  c.buffer_size = 100;  // the buffer is sized by the budget: keep it across the resume
+  train(c, dir, quiet());
+  c.steps = 1500;
+  const pid_t child = fork();
+  ASSERT_GE(child, 0);
+  if (child == 0) {
+    TrainOptions o = quiet();
+    o.resume = true;
+    train(c, dir, o);
+    _exit(0);
+  }
+  int reads = 0, failures = 0;
+  std::string first_failure;
+  int status = 0;
+  while (waitpid(child, &status, WNOHANG) == 0) {
+    try {
+      const agent::PolicyModel model = dir.read_policy();
+      const ProgressTable progress = read_progress(dir.progress_path());
+      EXPECT_FALSE(progress.rows.empty());
+      ++reads;
+    } catch (const Error& e) {
+      if (failures++ == 0) first_failure = e.what();
+    }
+  }
+  ASSERT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0);
+  EXPECT_EQ(failures, 0) << first_failure;
+  EXPECT_GT(reads, 0);
+  EXPECT_EQ(read_progress(dir.progress_path()).rows.size(), 75u);
 }
 
 }  // namespace

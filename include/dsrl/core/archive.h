@@ -123,6 +123,11 @@ void write_archive_file(const std::string& path, std::string_view magic, std::ui
 std::string read_archive_file(const std::string& path, std::string_view magic,
                               std::uint32_t version);
 
+/// The same for a kind read in several versions: any from `oldest` to `version`, the file's in
+/// `*found` (may be null).
+std::string read_archive_file(const std::string& path, std::string_view magic,
+                              std::uint32_t oldest, std::uint32_t version, std::uint32_t* found);
+
 /// The same checks on bytes already in memory (a fuzzer's input); `source` names them.
 std::string_view archive_payload(std::string_view file, std::string_view magic,
                                  std::uint32_t version, const std::string& source);

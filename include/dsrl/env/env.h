@@ -39,6 +39,10 @@ struct EnvConfig {
   /// training). False passes them on as the policy gives them, as ARCH-COMP's closed loops do; the
   /// box is then only what the controller was made for.
   bool clip_actions = true;
+  /// The box the state entries are scaled by (task::ObservationFeatures::scale): none takes the
+  /// task's observation box. A trained policy keeps the box it was trained with (run::open_run sets
+  /// it), so that it is the same controller on a task with other initial states or sets.
+  std::optional<Box> observation_scale;
 };
 
 /// The discount docs/SEMANTICS.md prescribes: 1 for ds/ds-pac on observations with time, else 0.99.
@@ -65,8 +69,8 @@ struct EpisodeSummary {
 
 class Env {
  public:
-  /// @throws InvalidArgument if a deadline is given and is < 1, or the reward does not apply to
-  /// the task.
+  /// @throws InvalidArgument if a deadline is given and is < 1, the reward does not apply to the
+  /// task, or an observation scale has another dimension than the state or a zero width.
   Env(task::Task task, EnvConfig config);
   Env(const Env& other);
   Env& operator=(const Env& other);
@@ -87,6 +91,11 @@ class Env {
   const Vector& action_low() const { return task_.actions().bounds().low(); }
   const Vector& action_high() const { return task_.actions().bounds().high(); }
   double default_gamma() const { return env::default_gamma(config_.reward, config_.observation); }
+  /// The box state entries are scaled by: config().observation_scale, else the task's
+  /// observation box. Whatever reads or folds the scaling (exports, verification) takes it here.
+  const Box& observation_scale() const {
+    return config_.observation_scale ? *config_.observation_scale : task_.observation_box();
+  }
 
   /// Starts an episode from a state drawn uniformly from the initial box.
   void reset(Rng& rng);
@@ -130,7 +139,7 @@ class Env {
   // Episode state, allocated once in the constructor.
   Vector state_, next_state_, action_, observation_;
   std::vector<double> history_;  ///< rewards paid before the first reach (R-MDP), zeros after
-  Vector scale_center_, scale_half_width_;  ///< the observation box, kept to scale without allocating
+  Vector scale_center_, scale_half_width_;  ///< observation_scale(), kept to scale without allocating
   int t_ = 0;
   bool started_ = false;
   bool done_ = false;

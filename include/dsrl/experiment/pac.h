@@ -28,6 +28,8 @@ struct PacOptions {
   eval::DiscreteWitnessConfig search;
   bool plots = true;
   bool progress = false;  ///< the training progress line on stderr
+  /// Replace OUT as a whole; without it, an OUT that holds anything is refused.
+  bool overwrite = false;
 };
 
 /// One seed's run and whether it meets the criterion.

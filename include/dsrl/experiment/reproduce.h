@@ -65,6 +65,9 @@ struct ReproduceOptions {
   bool plot = true;
   bool progress = false;  ///< one line on stderr per finished job
   bool plan_only = false;  ///< write OUT/manifest.jsonl and stop
+  /// Replace OUT as a whole (its finished runs too). Without it, OUT is reused if it holds a sweep
+  /// (finished runs found again by their hash) and refused if it holds anything else.
+  bool overwrite = false;
 };
 
 struct RunRow {

@@ -99,7 +99,8 @@ class Sweep {
 /// it. If SWEEP already holds the same plan, nothing is written; if it holds another, `replace`
 /// rewrites the manifest (finished runs are kept: entries find them again by their hash).
 /// @throws InvalidArgument if configs is empty, a config is invalid (naming the entry and field)
-/// or two configs are the same run; Error if SWEEP holds another plan and !replace.
+/// or two configs are the same run; Error if SWEEP holds another plan and !replace, or holds files
+/// but no plan (a run directory, say).
 Sweep plan_sweep(const std::string& dir, const std::vector<run::RunConfig>& configs,
                  const SweepEvaluation& evaluation, bool replace = false);
 

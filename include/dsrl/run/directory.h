@@ -7,6 +7,8 @@
 //   checkpoint.dsrl  the learner's whole state, to resume (written atomically)
 //   policy.dsrl      the deterministic policy, small, for evaluation and export
 //   eval.json        the latest evaluation (run/evaluate.h)
+//   dsrl.lock        held (flock) by the process that trains the run (core/output_directory.h)
+// Every file is written whole to a temporary and renamed, so a reader never sees half of one.
 // Every reader checks what it reads and throws an error naming the file and the field, so a run
 // written by another dsrl version or edited by hand gives one line, not a crash.
 
@@ -22,15 +24,31 @@
 
 namespace dsrl::run {
 
-/// Format versions of the binary files.
+/// Format versions of the binary files. Policy files of version 2 hold no input map; they are
+/// read with the one of the run's own task (open_run).
 inline constexpr std::uint32_t kCheckpointVersion = 2;
-inline constexpr std::uint32_t kPolicyVersion = 2;
+inline constexpr std::uint32_t kPolicyVersion = 3;
+inline constexpr std::uint32_t kOldestPolicyVersion = 2;
+
+/// How the policy's state inputs are made (env::Env's observation): the state indices observed as
+/// (cos, sin), whether the other entries are scaled, and the box they are scaled by — the task's
+/// at training time, kept so that the policy is the same function on any task.
+struct PolicyInputMap {
+  std::vector<int> angles;
+  bool scale = true;
+  Box box;
+
+  /// The map of an environment: its task's features and env.observation_scale().
+  static PolicyInputMap of(const env::Env& env);
+};
 
 /// What a run's policy file says about itself besides the policy.
 struct PolicyHeader {
   std::string config_hash;  ///< result_hash() of the config it was trained with
   std::int64_t steps = 0;
   std::int64_t episodes = 0;
+  /// None in files older than version 3.
+  std::optional<PolicyInputMap> inputs;
 };
 
 /// The task a run uses, and what the caller should tell the user about it.
@@ -52,11 +70,14 @@ class RunDirectory {
   std::string checkpoint_path() const;
   std::string policy_path() const;
   std::string eval_path() const;
+  std::string lock_path() const;
 
   bool has_config() const;
   bool has_checkpoint() const;
   bool has_policy() const;
   bool has_eval() const;
+  /// True if any of the run's files is there (what `dsrl train` refuses to write over).
+  bool holds_run() const;
 
   /// Creates the directory (and parents). @throws Error if that fails.
   void create() const;
@@ -81,6 +102,7 @@ class RunDirectory {
   /// (naming them); ParseError if it is corrupt or of another format version.
   std::string read_checkpoint(const RunConfig& config, agent::Learner& learner) const;
 
+  /// policy.dsrl: the header (PolicyInputMap::of the learner's environment) and the policy.
   void write_policy(const RunConfig& config, const agent::Learner& learner) const;
   PolicyHeader read_policy_header() const;
   /// @throws Error if there is no policy.dsrl; ParseError if it is malformed.

@@ -13,8 +13,6 @@
 // depends only on the configuration and the seed.
 
 #include <cstdint>
-#include <cstdio>
-#include <memory>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -26,7 +24,8 @@ const std::vector<std::string>& common_progress_columns();
 /// Columns that are timings (left out when two logs are compared for equality).
 bool is_timing_column(std::string_view name);
 
-/// Appends rows to a progress log; one writer per file.
+/// Appends rows to a progress log; one writer per file. Every row rewrites the file through a
+/// temporary and a rename, so a reader never sees half a row.
 class ProgressWriter {
  public:
   /// Starts a new log at `path` with these columns (replacing any file there).
@@ -39,15 +38,15 @@ class ProgressWriter {
                                std::int64_t last_step);
 
   const std::vector<std::string>& columns() const { return columns_; }
-  /// Writes one row (one value per column) and flushes it.
+  /// Writes one row (one value per column).
   /// @throws InvalidArgument if the count is wrong; Error if writing fails.
   void append(const std::vector<double>& values);
 
  private:
-  ProgressWriter(std::string path, std::vector<std::string> columns);
+  ProgressWriter(std::string path, std::vector<std::string> columns, std::string text);
   std::string path_;
   std::vector<std::string> columns_;
-  std::unique_ptr<std::FILE, int (*)(std::FILE*)> file_;
+  std::string text_;  ///< the whole file
 };
 
 /// A progress log as read back: columns and rows of numbers (NaN where a mean had nothing).

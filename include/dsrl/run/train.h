@@ -5,6 +5,12 @@
 // checkpoint.dsrl and policy.dsrl as checkpoint-every says and at the end. A resumed run (its
 // checkpoint read back, its progress log cut at the checkpoint) ends exactly where an
 // uninterrupted one ends: the same progress rows but for the timing columns, the same policy.
+//
+// The directory is held for the whole call (its lock, core/output_directory.h): a second writer is
+// refused with the holder's pid. A directory that holds a run is refused unless the call resumes
+// it or overwrites it; overwriting builds the new run's first files (config.toml, task.toml, the
+// progress header) in a sibling and swaps it into place before the first step, so a crash leaves
+// the old run or the new one, and the new run's progress shows at the path as it trains.
 
 #include <cstdint>
 #include <memory>
@@ -21,6 +27,8 @@ struct TrainOptions {
   /// Continue the run in the directory from its checkpoint (to the config's budget, which may be
   /// larger than the first time).
   bool resume = false;
+  /// Replace the run in the directory, if it holds one (what is there is deleted).
+  bool overwrite = false;
   /// The progress line on stderr: 1 on, 0 off, -1 when stderr is a terminal.
   int progress_line = -1;
   /// Called after every step besides the run's own bookkeeping (may be null); returning false
@@ -54,8 +62,10 @@ struct TrainSummary {
 std::unique_ptr<agent::Learner> make_learner(const RunConfig& config, const env::Env& env);
 
 /// Trains `config` (resolved against its task here) in `dir`.
-/// @throws InvalidArgument on a bad config; Error when resuming a run that has no checkpoint or
-/// whose checkpoint belongs to another configuration.
+/// @throws InvalidArgument on a bad config or resume with overwrite; Error when another process
+/// holds the directory (naming its pid), when it holds a run and neither resume nor overwrite is
+/// set, when resuming a run that has no checkpoint or whose checkpoint belongs to another
+/// configuration.
 TrainSummary train(const RunConfig& config, const RunDirectory& dir,
                    const TrainOptions& options = {});
 
