@@ -10,6 +10,7 @@
 #include <optional>
 #include <sstream>
 
+#include "dsrl/core/archive.h"
 #include "dsrl/core/error.h"
 
 namespace dsrl::controller {
@@ -468,11 +469,9 @@ ImportedController parse_onnx(const std::string& bytes, std::string_view what) {
 }
 
 ImportedController read_onnx(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw ParseError(fmt::format("{}: cannot open the file", path));
-  std::ostringstream buffer;
-  buffer << in.rdbuf();
-  return parse_onnx(buffer.str(), path);
+  if (std::string problem = input_file_problem(path, "ONNX file"); !problem.empty())
+    throw ParseError(problem);
+  return parse_onnx(read_text_file(path, "ONNX file"), path);
 }
 
 }  // namespace dsrl::controller

@@ -2,6 +2,11 @@
 
 #include <fmt/format.h>
 
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -88,11 +93,29 @@ void write_file_atomically(const std::string& path, std::string_view text) {
   if (ec) throw Error(fmt::format("{}: cannot replace ({})", path, ec.message()));
 }
 
-std::string read_text_file(const std::string& path) {
+std::string input_file_problem(const std::string& path, std::string_view what) {
+  namespace fs = std::filesystem;
+  std::error_code ignored;
+  const fs::file_type type = fs::status(path, ignored).type();
+  if (type == fs::file_type::not_found) return fmt::format("{} '{}' does not exist", what, path);
+  if (type == fs::file_type::directory) return fmt::format("{} '{}' is a directory", what, path);
+  // The open itself says why it fails (a stat error alone may be about a parent directory).
+  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+  if (fd >= 0) {
+    ::close(fd);
+    return "";
+  }
+  const int error = errno;
+  if (error == EACCES || error == EPERM) return fmt::format("{} '{}': permission denied", what, path);
+  return fmt::format("{} '{}' cannot be read ({})", what, path, std::strerror(error));
+}
+
+std::string read_text_file(const std::string& path, std::string_view what) {
+  if (std::string problem = input_file_problem(path, what); !problem.empty()) throw Error(problem);
   std::ifstream in(path, std::ios::binary);
-  if (!in) throw Error(fmt::format("{}: cannot read", path));
   std::ostringstream ss;
   ss << in.rdbuf();
+  if (!in || in.bad()) throw Error(fmt::format("{} '{}' cannot be read (a read error)", what, path));
   return ss.str();
 }
 

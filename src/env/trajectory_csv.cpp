@@ -82,8 +82,10 @@ void write_trajectories_csv_file(const std::string& path, const task::Task& task
 }
 
 TrajectoryFile read_trajectories_csv(const std::string& path) {
+  if (std::string problem = input_file_problem(path, "trajectories file"); !problem.empty())
+    throw ParseError(problem);
   std::ifstream in(path, std::ios::binary);
-  if (!in) throw ParseError(fmt::format("{}: cannot open the file", path));
+  if (!in) throw ParseError(fmt::format("trajectories file '{}' cannot be read", path));
   auto fail = [&](int line, const std::string& what) -> ParseError {
     return ParseError(fmt::format("{}:{}: {}", path, line, what), line);
   };

@@ -71,26 +71,40 @@ OdePlant::OdePlant(int state_dim, int action_dim, double dt, int substeps)
   require(substeps >= 1, fmt::format("ode plant: substeps must be >= 1 (got {})", substeps));
 }
 
-void OdePlant::do_step(const Eigen::Ref<const Vector>& x, const Eigen::Ref<const Vector>& u,
-                       Eigen::Ref<Vector> x_next) const {
-  // Small fixed-size work vectors on the stack for the common dimensions avoid heap traffic.
-  constexpr int kMaxStack = 16;
-  const int n = state_dim();
-  DSRL_ASSERT(n <= kMaxStack);
-  using Work = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kMaxStack, 1>;
+namespace {
+
+// Classic RK4 over `substeps` sub-steps, with work vectors of type Work.
+template <class Work>
+void rk4(const OdePlant& plant, const Eigen::Ref<const Vector>& x, const Eigen::Ref<const Vector>& u,
+         Eigen::Ref<Vector> x_next) {
+  const int n = plant.state_dim();
   Work k1(n), k2(n), k3(n), k4(n), probe(n);
-  const double h = dt() / substeps_;
+  const double h = plant.dt() / plant.substeps();
   x_next = x;
-  for (int s = 0; s < substeps_; ++s) {
-    rhs(x_next, u, k1);
+  for (int s = 0; s < plant.substeps(); ++s) {
+    plant.rhs(x_next, u, k1);
     probe = x_next + 0.5 * h * k1;
-    rhs(probe, u, k2);
+    plant.rhs(probe, u, k2);
     probe = x_next + 0.5 * h * k2;
-    rhs(probe, u, k3);
+    plant.rhs(probe, u, k3);
     probe = x_next + h * k3;
-    rhs(probe, u, k4);
+    plant.rhs(probe, u, k4);
     x_next += (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
     if (!x_next.allFinite()) return;  // escaped: reported by step() as diverged
+  }
+}
+
+}  // namespace
+
+void OdePlant::do_step(const Eigen::Ref<const Vector>& x, const Eigen::Ref<const Vector>& u,
+                       Eigen::Ref<Vector> x_next) const {
+  // Small fixed-size work vectors on the stack for the common dimensions avoid heap traffic; a
+  // larger plant (a task file may have any number of states) pays for heap ones.
+  constexpr int kMaxStack = 16;
+  if (state_dim() <= kMaxStack) {
+    rk4<Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kMaxStack, 1>>(*this, x, u, x_next);
+  } else {
+    rk4<Vector>(*this, x, u, x_next);
   }
 }
 

@@ -4,10 +4,8 @@
 
 #include <charconv>
 #include <cmath>
-#include <filesystem>
-#include <fstream>
-#include <sstream>
 
+#include "dsrl/core/archive.h"
 #include "dsrl/core/error.h"
 #include "dsrl/spec/parser.h"
 
@@ -93,14 +91,9 @@ NamedTrace parse_trace_csv(std::string_view text, std::string_view source) {
 }
 
 NamedTrace read_trace_csv(const std::string& path) {
-  std::error_code error;
-  require(!std::filesystem::is_directory(path, error), fmt::format("trace file '{}' is a directory", path));
-  std::ifstream in(path, std::ios::binary);
-  require(static_cast<bool>(in), fmt::format("cannot read trace file '{}'", path));
-  std::ostringstream text;
-  text << in.rdbuf();
-  require(!in.bad(), fmt::format("cannot read trace file '{}'", path));
-  return parse_trace_csv(text.str(), path);
+  const std::string problem = input_file_problem(path, "trace file");
+  require(problem.empty(), problem);
+  return parse_trace_csv(read_text_file(path, "trace file"), path);
 }
 
 }  // namespace dsrl::spec

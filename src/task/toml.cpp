@@ -8,11 +8,11 @@
 
 #include <algorithm>
 #include <cmath>
-#include <fstream>
 #include <set>
 #include <sstream>
 #include <toml++/toml.h>
 
+#include "dsrl/core/archive.h"
 #include "dsrl/core/error.h"
 #include "dsrl/core/toml.h"
 
@@ -203,8 +203,10 @@ class Reader {
   std::string source_;
 };
 
+// state_dim: the initial box's, checked here so that a missing right-hand side is named as such
+// rather than as an unknown variable in another one.
 std::unique_ptr<plant::Plant> read_plant(const Reader& in, const toml::table& plant, double dt,
-                                         int action_dim) {
+                                         int state_dim, int action_dim) {
   const std::string type = in.string(plant, "type", "plant.type");
   if (type == "linear") {
     in.check_keys(plant, "plant", {"type", "time", "A", "B"});
@@ -239,6 +241,9 @@ std::unique_ptr<plant::Plant> read_plant(const Reader& in, const toml::table& pl
       const toml::node& item = (*rhs->as_array())[i];
       if (!item.is_string()) in.fail(fmt::format("plant.rhs[{}]", i + 1), "must be a string");
       expressions.push_back(*item.value<std::string>());
+    }
+    if (static_cast<int>(expressions.size()) != state_dim) {
+      in.fail("plant.rhs", fmt::format("has {} entries but the state has {}", expressions.size(), state_dim));
     }
     long long substeps = 4;
     if (plant.contains("substeps")) substeps = in.integer(plant, "substeps", "plant.substeps");
@@ -366,12 +371,12 @@ Task read_task(const toml::table& root, const Reader& in) {
     dt = in.number(root, "dt", "dt");
     if (!(dt > 0)) in.fail("dt", fmt::format("must be > 0 (got {})", dt));
   }
-  d.plant = read_plant(in, plant, dt, d.actions->dim());
+  d.initial = in.box(in.table(root, "initial", "initial"), "initial", "initial states are drawn from this box");
+  d.plant = read_plant(in, plant, dt, d.initial->dim(), d.actions->dim());
   if (builtin_plant && root.contains("dt") && dt != d.plant->dt()) {
     in.fail("dt", fmt::format("must be {} for a {} plant (got {})", d.plant->dt(), type, dt));
   }
 
-  d.initial = in.box(in.table(root, "initial", "initial"), "initial", "initial states are drawn from this box");
   d.target = in.target(root);
   if (const toml::node* unsafe = root.get("unsafe")) {
     if (!unsafe->is_array_of_tables()) in.fail("unsafe", "must be written as [[unsafe]] tables");
@@ -416,11 +421,9 @@ Task task_from_toml(std::string_view text, std::string_view source) {
 }
 
 Task task_from_toml_file(const std::string& path) {
-  std::ifstream file(path);
-  require(file.good(), fmt::format("cannot read task file '{}'", path));
-  std::stringstream text;
-  text << file.rdbuf();
-  return task_from_toml(text.str(), path);
+  const std::string problem = input_file_problem(path, "task file");
+  require(problem.empty(), problem);
+  return task_from_toml(read_text_file(path, "task file"), path);
 }
 
 std::string task_to_toml(const Task& task) {

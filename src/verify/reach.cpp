@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <limits>
 
 #include "affine_internal.h"
 #include "dsrl/core/error.h"
@@ -266,6 +267,30 @@ std::pair<Piece, Piece> split(const Piece& p, int s) {
   return {std::move(a), std::move(b)};
 }
 
+// Where the tube is split towards: the centre of a bounded target's bounding box, and for an
+// unbounded target (a box with an infinite bound, a half-space, a union with one of them) the
+// point of the nearest member closest to x, as such a target has no centre. Only the choice of
+// split depends on it, never soundness.
+Vector reference_point(const Region& target, const Vector& x) {
+  if (target.bounding_box().is_bounded()) return target.bounding_box().center();
+  Vector best = x;
+  double nearest = std::numeric_limits<double>::infinity();
+  for (const Region& member : target.members()) {
+    const double d = member.distance(x);
+    if (!(d < nearest)) continue;
+    nearest = d;
+    if (member.is_half_space()) {
+      const HalfSpace& h = member.half_space();
+      best = x - std::max(0.0, h.signed_distance(x)) / h.a().norm() * h.a();
+    } else if (member.has_center()) {
+      best = member.center();
+    } else {
+      best = x.cwiseMax(member.box().low()).cwiseMin(member.box().high());
+    }
+  }
+  return best;
+}
+
 class Certifier {
  public:
   // Keeps its own copy of the task: an expression plant must not be stepped from two threads.
@@ -367,7 +392,7 @@ class Certifier {
 
   // The symbol that moves the piece most towards the target's reference point.
   int split_symbol(const Piece& p, const Zonotope& z) const {
-    Vector v = z.center - task_.target().bounding_box().center();
+    Vector v = z.center - reference_point(task_.target(), z.center);
     if (v.norm() == 0.0) v = Vector::Ones(v.size());
     v.normalize();
     int best = -1;

@@ -131,8 +131,13 @@ std::string_view archive_payload(std::string_view file, std::string_view magic,
 /// @throws Error if it cannot be written.
 void write_file_atomically(const std::string& path, std::string_view text);
 
-/// The whole file. @throws Error naming the path if it cannot be read.
-std::string read_text_file(const std::string& path);
+/// Why the file at `path` cannot be read, as one line naming it as `what` ("task file"):
+/// "task file 'x' does not exist", "... is a directory", "task file 'x': permission denied" or
+/// "task file 'x' cannot be read (the system's reason)"; "" if it can be opened for reading.
+std::string input_file_problem(const std::string& path, std::string_view what = "file");
+
+/// The whole file. @throws Error with input_file_problem's line if it cannot be read.
+std::string read_text_file(const std::string& path, std::string_view what = "file");
 
 /// FNV-1a over 8-byte words (then the tail bytes), cheap enough for a replay buffer.
 std::uint64_t checksum64(std::string_view bytes);
