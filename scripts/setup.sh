@@ -24,7 +24,11 @@ python_dir=()
 if [ "$(id -u)" -ne 0 ] && [ -x /usr/bin/python3 ]; then
   python_dir=(-DDSRL_PYTHON_INSTALL_DIR="$(/usr/bin/python3 -m site --user-site)")
 fi
-cmake -S . -B build -DCMAKE_BUILD_TYPE=Release "${python_dir[@]}"
+# ccache, where installed, makes a rebuild of an unchanged tree (a fresh clone on the same machine)
+# take seconds; the build is the same without it.
+launcher=()
+if command -v ccache >/dev/null 2>&1; then launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache); fi
+cmake -S . -B build -DCMAKE_BUILD_TYPE=Release "${python_dir[@]}" "${launcher[@]}"
 cmake --build build -j"$jobs"
 if [ -f build/python/dsrl/__init__.py ]; then
   cmake --install build --component python
