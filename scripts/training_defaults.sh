@@ -22,8 +22,9 @@ for task in "${tasks[@]}"; do
   for obs in $observations; do
     for seed in $seeds; do
       run="$out/$name-$obs-$seed"
+      # A run without a policy was killed before its first checkpoint: train it again.
       [ -f "$run/policy.dsrl" ] || "$dsrl" train --task "$task" --obs "$obs" --seed "$seed" \
-        --out "$run" --json > "$run.train.json"
+        --overwrite --out "$run" --json > "$run.train.json"
       "$dsrl" eval --run "$run" --points 1000 --seed 20240 --json > "$run.eval.json"
     done
     python3 - "$out" "$name" "$obs" "$seeds" <<'PY'

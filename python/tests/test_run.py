@@ -130,3 +130,47 @@ def test_presets_apply_as_dsrl_train_applies_them(cli, scratch):
     with pytest.raises(ValueError) as raised:
         dsrl.train({"task": "dcmotor", "preset": "fast"}, os.path.join(scratch, "x"))
     assert str(raised.value) == cli_error(err)
+
+
+def test_a_run_is_refused_unless_resumed_or_overwritten(scratch):
+    out = os.path.join(scratch, "again")
+    dsrl.train(dict(QUICK, steps=150), out, progress=False)
+    with open(os.path.join(out, "policy.dsrl"), "rb") as f:
+        policy = f.read()
+    with pytest.raises(dsrl.Error, match="--overwrite"):
+        dsrl.train(dict(QUICK, steps=150, seed=4), out, progress=False)
+    with open(os.path.join(out, "policy.dsrl"), "rb") as f:
+        assert f.read() == policy
+    run = dsrl.train(dict(QUICK, steps=150, seed=4), out, overwrite=True, progress=False)
+    assert run.config["seed"] == 4
+
+
+def test_a_runs_policy_keeps_its_input_map_on_another_task(cli_json, scratch):
+    out = os.path.join(scratch, "motor")
+    dsrl.train({"task": "dcmotor", "obs": "time", "hidden": [8, 8], "batch": 32, "steps": 200,
+                "learning_starts": 100, "eval_every": 200, "eval_points": 2}, out, progress=False)
+    with open(os.path.join(out, "task.toml")) as f:
+        text = f.read()
+    start = text.index("[initial]\nlow = ")
+    end = text.index("\n", text.index("\nhigh = ", start) + 1)
+    narrowed = os.path.join(scratch, "narrow.toml")
+    with open(narrowed, "w") as f:
+        f.write(text[:start] + "[initial]\nlow = [1.0, -0.2, -2.0]\nhigh = [2.0, 0.2, 2.0]"
+                + text[end:])
+    own, moved = dsrl.load_policy(out), dsrl.load_policy(out, task=narrowed)
+    low, high = own.observation_scale
+    assert np.array_equal(moved.observation_scale[0], low)
+    assert np.array_equal(moved.observation_scale[1], high)
+    # The narrowed task's own box is another one; an Env given the policy observes as it was trained.
+    state = {"state": [1.5, 0.1, -1.0]}
+    plain = dsrl.Env(narrowed, obs="time")
+    scaled = dsrl.Env(narrowed, obs="time", observation_scale=moved)
+    trained = dsrl.Env("dcmotor", obs="time")
+    o_plain, o_scaled, o_trained = (e.reset(options=state)[0] for e in (plain, scaled, trained))
+    assert np.array_equal(o_scaled, o_trained)
+    assert not np.array_equal(o_plain, o_trained)
+    assert np.array_equal(own(o_trained), moved(o_scaled))
+    # dsrl.evaluate on the narrowed task scores the run's controller, as dsrl eval --task does.
+    mine = dsrl.evaluate(moved, narrowed, points=20, seed=1)
+    cli = cli_json("eval", "--run", out, "--task", narrowed, "--points", 20, "--seed", 1)
+    same_scores(mine, cli)

@@ -203,11 +203,7 @@ TrainSummary train(const RunConfig& given, const RunDirectory& dir, const TrainO
   const env::Env env(run_task.task, env_config(config));
   std::unique_ptr<agent::Learner> learner = make_learner(config, env);
   const std::int64_t until = config.agent == "sac" ? config.steps : *config.episodes;
-
-  std::vector<std::string> columns = common_progress_columns();
-  for (const std::string& name : learner->metric_names()) columns.push_back(name);
-  RunState state;
-  std::optional<ProgressWriter> log;
+  // Taken once the configuration is known to fit, so that a bad one leaves no directory behind.
   OutputDirectory out = OutputDirectory::open(
       dir.path(),
       options.resume      ? EarlierOutput::keep
@@ -217,6 +213,11 @@ TrainSummary train(const RunConfig& given, const RunDirectory& dir, const TrainO
       fmt::format("train: {} holds a run already: --resume continues it, --overwrite replaces it "
                   "(or give another --out)",
                   dir.path()));
+
+  std::vector<std::string> columns = common_progress_columns();
+  for (const std::string& name : learner->metric_names()) columns.push_back(name);
+  RunState state;
+  std::optional<ProgressWriter> log;
   if (options.resume) {
     const std::string bytes = dir.read_checkpoint(config, *learner);
     ArchiveReader state_reader(bytes, dir.checkpoint_path());

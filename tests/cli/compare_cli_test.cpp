@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <filesystem>
+#include <fstream>
 #include <set>
 
 #include "cli/cli_harness.h"
@@ -69,6 +70,32 @@ TEST(CompareCli, BadInputsPrintOneLine) {
     EXPECT_NE(r.exit_code, 0) << args;
     EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << args << "\n" << r.err;
   }
+}
+
+TEST(CompareCli, AnOutputDirectoryOfOtherFilesIsRefusedUnlessOverwritten) {
+  const std::string dir = make_temp_dir() + "/out";
+  const CommandResult train = run_dsrl(
+      "train --task dcmotor --hidden 8,8 --steps 200 --eval-every 200 --eval-points 2 --out " + dir);
+  ASSERT_EQ(train.exit_code, 0) << train.err;
+  const std::string plan = "compare --task dcmotor --rewards ds --seeds 1 --plan-only --out " + dir;
+  const CommandResult refused = run_dsrl(plan);
+  EXPECT_NE(refused.exit_code, 0);
+  EXPECT_EQ(std::count(refused.err.begin(), refused.err.end(), '\n'), 1) << refused.err;
+  EXPECT_NE(refused.err.find("--overwrite"), std::string::npos) << refused.err;
+  EXPECT_TRUE(std::filesystem::exists(dir + "/policy.dsrl"));
+  const std::string grid = make_temp_dir() + "/grid.toml";
+  std::ofstream(grid) << "task = \"dcmotor\"\nsteps = 200\nseed = [0, 1]\n";
+  const CommandResult grid_plan = run_dsrl("sweep plan " + grid + " --out " + dir);
+  EXPECT_NE(grid_plan.exit_code, 0);
+  EXPECT_NE(grid_plan.err.find("no sweep"), std::string::npos) << grid_plan.err;
+
+  const CommandResult replaced = run_dsrl(plan + " --overwrite");
+  ASSERT_EQ(replaced.exit_code, 0) << replaced.err;
+  EXPECT_FALSE(std::filesystem::exists(dir + "/policy.dsrl"));
+  EXPECT_TRUE(std::filesystem::exists(dir + "/manifest.jsonl"));
+  // An earlier comparison is reused, not refused.
+  const CommandResult again = run_dsrl(plan);
+  EXPECT_EQ(again.exit_code, 0) << again.err;
 }
 
 }  // namespace

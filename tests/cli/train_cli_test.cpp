@@ -90,5 +90,63 @@ TEST(CliBench, SacUpdateJson) {
   EXPECT_NE(run_dsrl("bench sac-update --seconds 0").exit_code, 0);
 }
 
+
+// ---- run directories are never clobbered -----------------------------------------------------------
+
+TEST(CliTrain, AFinishedRunIsNotClobbered) {
+  const std::string dir = make_temp_dir();
+  const std::string run = dir + "/R";
+  const CommandResult first = run_dsrl(std::string(kQuick) + " --steps 300 --out " + run);
+  ASSERT_EQ(first.exit_code, 0) << first.err;
+  const std::string policy = read_file(run + "/policy.dsrl");
+  // Shorter, with another reward: refused, nothing written.
+  const CommandResult again = run_dsrl(
+      "train --task pendulum --reward distance --obs plain --hidden 16,16 --steps 150 --out " + run);
+  EXPECT_NE(again.exit_code, 0);
+  EXPECT_EQ(std::count(again.err.begin(), again.err.end(), '\n'), 1) << again.err;
+  EXPECT_NE(again.err.find("holds a run already"), std::string::npos) << again.err;
+  EXPECT_NE(again.err.find("--resume"), std::string::npos) << again.err;
+  EXPECT_NE(again.err.find("--overwrite"), std::string::npos) << again.err;
+  EXPECT_EQ(read_file(run + "/policy.dsrl"), policy);
+
+  const CommandResult both = run_dsrl("train --out " + run + " --resume --overwrite");
+  EXPECT_NE(both.exit_code, 0);
+  EXPECT_EQ(std::count(both.err.begin(), both.err.end(), '\n'), 1) << both.err;
+
+  const CommandResult replaced = run_dsrl(
+      "train --task pendulum --reward distance --obs plain --hidden 16,16 --batch 32 --steps 150 "
+      "--eval-every 150 --eval-points 2 --json --overwrite --out " + run);
+  ASSERT_EQ(replaced.exit_code, 0) << replaced.err;
+  EXPECT_NE(read_file(run + "/config.toml").find("reward = \"distance\""), std::string::npos);
+  EXPECT_EQ(nlohmann::json::parse(replaced.out)["steps"], 150);
+  std::size_t entries = 0;
+  for ([[maybe_unused]] const auto& e : std::filesystem::directory_iterator(dir)) ++entries;
+  EXPECT_EQ(entries, 1u);  // R alone: the sibling the new run was built in is gone
+  std::filesystem::remove_all(dir);
+}
+
+TEST(CliTrain, ASecondTrainIntoTheSameDirectoryIsRefusedWithTheFirstOnesPid) {
+  const std::string dir = make_temp_dir();
+  const std::string run = dir + "/R";
+  const std::string train =
+      "train --task dcmotor --hidden 16,16 --batch 32 --steps 1000000 --eval-every 100000 "
+      "--eval-points 2 --out " + run;
+  // The first in the background; the second once the first holds the lock (it has written its
+  // pid into it). run_dsrl captures only the last command, so each writes to its own files.
+  const CommandResult r = run_dsrl(
+      train + " >/dev/null 2>&1 & first=$!; echo $first > " + dir + "/pid; "
+      "for i in $(seq 400); do [ -s " + run + "/dsrl.lock ] && break; sleep 0.05; done; "
+      "\"$DSRL_BINARY\" " + train + " 2> " + dir + "/err; rc=$?; kill -9 $first; "
+      "wait $first 2>/dev/null; exit $rc");
+  EXPECT_NE(r.exit_code, 0);
+  std::string pid = read_file(dir + "/pid");
+  pid.erase(pid.find_last_not_of('\n') + 1);
+  ASSERT_FALSE(pid.empty());
+  const std::string err = read_file(dir + "/err");
+  EXPECT_EQ(std::count(err.begin(), err.end(), '\n'), 1) << err;
+  EXPECT_NE(err.find("in use by process " + pid), std::string::npos) << err;
+  std::filesystem::remove_all(dir);
+}
+
 }  // namespace
 }  // namespace dsrl::testing

@@ -184,12 +184,18 @@ TEST(VerifyCliTask, OptimalTakesTheTubesUpperBound) {
   EXPECT_TRUE(one_line(bad.err)) << bad.err;
 }
 
-TEST(VerifyCliRun, SampledRateAgreesWithTheCertifiedBracket) {
-  const std::string dir = make_temp_dir();
+// A small SAC run of the DC motor at T = 15 on time observations, in `out`.
+bool train_motor_run(const std::string& out) {
   const CommandResult train = run_dsrl(
       "train --task dcmotor --deadline 15 --reward ds --obs time --hidden 8,8 --steps 600 "
-      "--learning-starts 100 --eval-every 600 --eval-points 5 --batch 32 --out " + dir + "/run --json");
-  ASSERT_EQ(train.exit_code, 0) << train.err;
+      "--learning-starts 100 --eval-every 600 --eval-points 5 --batch 32 --out " + out + " --json");
+  EXPECT_EQ(train.exit_code, 0) << train.err;
+  return train.exit_code == 0;
+}
+
+TEST(VerifyCliRun, SampledRateAgreesWithTheCertifiedBracket) {
+  const std::string dir = make_temp_dir();
+  ASSERT_TRUE(train_motor_run(dir + "/run"));
   const CommandResult c = run_dsrl("certify --run " + dir + "/run --max-seconds 8 --json");
   ASSERT_EQ(c.exit_code, 0) << c.err;
   const auto cj = nlohmann::json::parse(c.out);
@@ -203,6 +209,48 @@ TEST(VerifyCliRun, SampledRateAgreesWithTheCertifiedBracket) {
   const CommandResult f = run_dsrl("falsify --run " + dir + "/run --budget 200 --json");
   ASSERT_EQ(f.exit_code, 0) << f.err;
   EXPECT_EQ(nlohmann::json::parse(f.out).at("simulations"), 200);
+}
+
+// The reproduction: OTHER is the run's task with only [initial] narrowed. simulate and
+// certify with --task OTHER act with the run's controller: the action the run and its ONNX export
+// apply at the same state, and the certificate of the export (which takes the state unscaled, so it
+// is the same function on any task) on OTHER.
+TEST(VerifyCliRun, AnotherTaskIsCertifiedWithTheRunsOwnController) {
+  const std::string dir = make_temp_dir();
+  ASSERT_TRUE(train_motor_run(dir + "/run"));
+  std::string task = read_file(dir + "/run/task.toml");
+  const std::size_t at = task.find("[initial]\nlow = ");
+  ASSERT_NE(at, std::string::npos) << task;
+  const std::size_t end = task.find('\n', task.find("\nhigh = ", at) + 1);
+  task.replace(at, end - at, "[initial]\nlow = [1.0, -0.2, -2.0]\nhigh = [2.0, 0.2, 2.0]");
+  const std::string other = dir + "/other.toml";
+  std::ofstream(other) << task;
+  const CommandResult exported =
+      run_dsrl("export --run " + dir + "/run --format onnx --out " + dir + "/run.onnx --json");
+  ASSERT_EQ(exported.exit_code, 0) << exported.err;
+
+  auto first_action = [&](const std::string& controller) {
+    const CommandResult r = run_dsrl("simulate " + controller + " --x0 1.5,0.1,-1 --steps 1 --json");
+    EXPECT_EQ(r.exit_code, 0) << r.err;
+    return nlohmann::json::parse(r.out).at("actions").at(0).at(0).get<double>();
+  };
+  const double own = first_action("--run " + dir + "/run");
+  const double moved = first_action("--run " + dir + "/run --task " + other);
+  const double onnx = first_action("--controller " + dir + "/run.onnx --task " + other);
+  EXPECT_EQ(moved, own);
+  EXPECT_NEAR(onnx, own, 1e-4 * (1.0 + std::abs(own)));
+
+  const std::string budget = " --max-cells 400 --max-seconds 120 --json";
+  const CommandResult by_run = run_dsrl("certify --run " + dir + "/run --task " + other + budget);
+  const CommandResult by_onnx =
+      run_dsrl("certify --controller " + dir + "/run.onnx --task " + other + budget);
+  ASSERT_EQ(by_run.exit_code, 0) << by_run.err;
+  ASSERT_EQ(by_onnx.exit_code, 0) << by_onnx.err;
+  const auto a = nlohmann::json::parse(by_run.out), b = nlohmann::json::parse(by_onnx.out);
+  // The export's weights are the run's rounded to float, which may move a cell on a knife edge;
+  // the controller of another input scaling certifies other fractions (by 0.005 on this run).
+  for (const char* key : {"certified_safe_fraction", "certified_fail_fraction"})
+    EXPECT_NEAR(a.at(key).get<double>(), b.at(key).get<double>(), 1e-3) << key;
 }
 
 }  // namespace
