@@ -19,7 +19,7 @@ namespace {
 
 struct CompareOptions {
   std::string task, out, budget = "quick", deadlines, rewards = "ds,stl,distance", obs, stl_variant;
-  int seeds = 3, jobs = 1;
+  int seeds = 3, jobs = 1, optimal_points = 0;
   std::uint64_t seed = 0;
   std::int64_t steps = 0;
   bool no_plot = false, json = false, plan_only = false;
@@ -54,10 +54,13 @@ void run_compare(const CompareOptions& c) {
   o.jobs = c.jobs;
   o.seed = c.seed;
   if (c.steps > 0) o.steps = c.steps;
+  if (c.optimal_points > 0) o.optimal_points = c.optimal_points;
   if (!c.stl_variant.empty()) o.stl_variant = c.stl_variant;
   o.plot = !c.no_plot;
   o.progress = !c.json;
   o.plan_only = c.plan_only;
+  const std::string setup = experiment::describe_setup(o);
+  if (!c.json) fmt::print("compare: {}\n", setup);
   const experiment::ReproduceResult r = experiment::reproduce_table(o);
   if (c.plan_only) {
     fmt::print("planned the comparison's runs in {}/manifest.jsonl; run them (dsrl sweep run|slurm "
@@ -68,6 +71,7 @@ void run_compare(const CompareOptions& c) {
   if (c.json) {
     nlohmann::json j = experiment::to_json(r, o);
     j["out"] = c.out;
+    j["setup"] = setup;
     print_json(j);
     return;
   }
@@ -96,7 +100,12 @@ void add_compare(CLI::App& app) {
       ->check(CLI::PositiveNumber);
   cmd->add_option("--seed", c->seed, "First training seed")->capture_default_str();
   cmd->add_option("--obs", c->obs,
-                  "Observation for every reward (default: rmdp for ds, plain for the others)");
+                  "Observation for every reward (default: train's, rmdp-compact, for ds; plain for "
+                  "the others)");
+  cmd->add_option("--optimal-points", c->optimal_points,
+                  "States P* is bracketed on (default: the runs' evaluation states, 1000 under "
+                  "quick, capped at the budget's 300 for nonlinear plants); printed first")
+      ->check(CLI::PositiveNumber);
   cmd->add_option("--steps", c->steps, "Training steps per run (overrides the budget)")
       ->check(CLI::PositiveNumber);
   cmd->add_flag("--no-plot", c->no_plot, "Skip the figures");

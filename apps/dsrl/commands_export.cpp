@@ -25,10 +25,12 @@ void add_export(CLI::App& app) {
       "export",
       "Write a SAC run's deterministic policy (tanh of the actor's mean, mapped to the action box, "
       "taking the observation with the state unscaled) for verifiers and embedded targets. Beside "
-      "the network, STEM.system.json and STEM.spec.json (POLAR's JSON system and specification: "
-      "ODE, dt, initial set, unsafe set, T; target and all sets in dsrl's own keys) and "
-      "STEM.problem.txt (the verification problem as text), STEM being --out without its extension. "
-      "See docs/EXPORT.md");
+      "the network, POLAR's three files: STEM.system.json (ODE, dt, and the network's file: the "
+      "export, or STEM.polar.txt written for it), STEM.spec.json (initial set, T, the unsafe sets "
+      "and limits as safe_set constraints; target and all sets in dsrl's own keys) and "
+      "STEM.settings.json (stated defaults), which `polar_tool STEM.system.json STEM.spec.json "
+      "STEM.settings.json` reads in the output's folder; and STEM.problem.txt (the verification "
+      "problem as text), STEM being --out without its extension. See docs/EXPORT.md");
   cmd->add_option("--run", o->run, "Run directory (what dsrl train wrote; SAC runs only)")->required();
   cmd->add_option("--format", o->format,
                   "onnx (opset 13), polar (POLAR's text network), c (C99 FILE.c + FILE.h), "

@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cmath>
 #include <iostream>
 #include <memory>
@@ -84,12 +85,16 @@ void add_eval(CLI::App& stl) {
   auto* cmd = stl.add_subcommand("eval", "Robustness of a formula on a CSV trace (header = signal names)");
   struct Options : StlOptions {
     std::string formula, trace;
-    bool prefix = false, json = false;
+    bool prefix = false, all = false, json = false;
   };
   auto o = std::make_shared<Options>();
   cmd->add_option("--formula", o->formula, "STL formula, e.g. \"F[0,15](x1 > 2)\"")->required();
   cmd->add_option("--trace", o->trace, "CSV file: a header naming the signals, one row per step")->required();
   cmd->add_flag("--prefix", o->prefix, "Also the robustness of every prefix s_0..s_t (the online monitor)");
+  cmd->add_flag("--all", o->all,
+                "The robustness at every step, rho(phi, t) for t = 0..N-1, as RTAMT's offline "
+                "evaluate gives it: CSV step,robustness (with --prefix a prefix column), or with "
+                "--json \"signal\": [[t, rho], ...]");
   cmd->add_flag("--json", o->json, "Print one JSON object");
   o->add(*cmd);
   cmd->callback([o] {
@@ -101,6 +106,8 @@ void add_eval(CLI::App& stl) {
     const double rho = spec::robustness(formula, trace, 0, semantics);
     const std::vector<double> prefix =
         o->prefix ? spec::prefix_robustness(formula, trace, semantics) : std::vector<double>{};
+    const std::vector<double> signal =
+        o->all ? spec::robustness_signal(formula, trace, semantics) : std::vector<double>{};
     const bool complete = trace.steps() > formula.horizon();
     if (o->json) {
       nlohmann::json out;
@@ -110,6 +117,11 @@ void add_eval(CLI::App& stl) {
         for (double v : prefix) values.push_back(number_json(v));
         out["prefix"] = values;
       }
+      if (o->all) {
+        nlohmann::json pairs = nlohmann::json::array();
+        for (std::size_t t = 0; t < signal.size(); ++t) pairs.push_back({t, number_json(signal[t])});
+        out["signal"] = pairs;
+      }
       out["formula"] = spec::to_string(formula);
       out["horizon"] = formula.horizon();
       out["semantics"] = spec::to_string(semantics);
@@ -118,15 +130,29 @@ void add_eval(CLI::App& stl) {
       print_json(out);
       return;
     }
+    const std::string cut = fmt::format(
+        "note: the formula looks {} steps ahead but the trace has {} samples; windows past the "
+        "end were cut (F over no sample is -inf, G over none +inf)",
+        formula.horizon(), trace.steps());
+    if (o->all) {
+      // CSV alone on stdout, so that it can be read as a file.
+      fmt::print("step,robustness{}\n", o->prefix ? ",prefix" : "");
+      for (std::size_t t = 0; t < signal.size(); ++t) {
+        fmt::print("{},{}{}\n", t, number_text(signal[t]), o->prefix ? "," + number_text(prefix[t]) : "");
+      }
+      const int first_cut = std::max(0, trace.steps() - formula.horizon());
+      if (formula.horizon() > 0)
+        fmt::print(stderr, "dsrl: note: the windows of steps {}..{} run past the trace's end and were "
+                   "cut, as RTAMT's offline evaluation cuts them (F over no sample is -inf, G over "
+                   "none +inf)\n", first_cut, trace.steps() - 1);
+      return;
+    }
     if (o->prefix) {
       fmt::print("{:>6}  {}\n", "step", "prefix robustness");
       for (std::size_t t = 0; t < prefix.size(); ++t) fmt::print("{:>6}  {}\n", t, number_text(prefix[t]));
     }
     fmt::print("robustness: {} ({})\n", number_text(rho), verdict(rho));
-    if (!complete)
-      fmt::print("note: the formula looks {} steps ahead but the trace has {} samples; windows past the "
-                 "end were cut (F over no sample is -inf, G over none +inf)\n",
-                 formula.horizon(), trace.steps());
+    if (!complete) fmt::print("{}\n", cut);
   });
 }
 

@@ -38,6 +38,7 @@ nlohmann::json summary_json(const run::TrainSummary& s, const std::string& out) 
                       {"out", out}};
   for (const auto& [name, value] : s.metrics) j[name] = value;
   if (!s.assumptions.empty()) j["assumptions"] = s.assumptions;
+  if (!s.notes.empty()) j["notes"] = s.notes;
   return j;
 }
 
@@ -60,6 +61,7 @@ void run_train(const TrainFlags& flags, const RunConfigOptions& options) {
   train.resume = flags.resume;
   train.progress_line = flags.json ? 0 : -1;
   const run::TrainSummary s = run::train(config, dir, train);
+  for (const std::string& note : s.notes) fmt::print(stderr, "dsrl: note: {}\n", note);
   if (flags.json) {
     print_json(summary_json(s, flags.out));
     return;

@@ -29,10 +29,12 @@ Activation parse_activation(std::string_view name) {
       "unknown activation '{}' (expected one of: identity, relu, tanh, sigmoid)", name));
 }
 
-Network::Network(std::vector<Layer> layers, Vector output_scale, Vector output_offset)
+Network::Network(std::vector<Layer> layers, Vector output_scale, Vector output_offset,
+                 std::vector<int> angle_inputs)
     : layers_(std::move(layers)),
       output_scale_(std::move(output_scale)),
-      output_offset_(std::move(output_offset)) {
+      output_offset_(std::move(output_offset)),
+      angle_inputs_(std::move(angle_inputs)) {
   require(!layers_.empty(), "network: no layers");
   for (std::size_t l = 0; l < layers_.size(); ++l) {
     const Layer& layer = layers_[l];
@@ -45,6 +47,15 @@ Network::Network(std::vector<Layer> layers, Vector output_scale, Vector output_o
             l == 0 ? 0 : layers_[l - 1].weight.rows());
     require(layer.weight.allFinite() && layer.bias.allFinite(),
             "network: layer {} has a value that is not finite", l);
+  }
+  const int angles = static_cast<int>(angle_inputs_.size());
+  const int inputs = layers_.front().input_size() - 2 * angles;
+  require(inputs >= 1, "network: the first layer takes {} values, too few for {} inputs and the "
+          "cos and sin of {} angle inputs", layers_.front().input_size(), inputs, angles);
+  for (int j = 0; j < angles; ++j) {
+    require(angle_inputs_[j] >= 0 && angle_inputs_[j] < inputs && (j == 0 || angle_inputs_[j] > angle_inputs_[j - 1]),
+            "network: angle inputs must be increasing input indices in 0..{} (got [{}])", inputs - 1,
+            fmt::join(angle_inputs_, ", "));
   }
   const int out = output_size();
   if (output_scale_.size() == 0) output_scale_ = Vector::Ones(out);
@@ -78,7 +89,7 @@ bool Network::has_output_map() const {
 }
 
 int Network::max_width() const {
-  int width = input_size();
+  int width = layers_.front().input_size();
   for (const Layer& layer : layers_) width = std::max(width, layer.output_size());
   return width;
 }
@@ -129,6 +140,13 @@ void Evaluator<T>::operator()(const Eigen::Ref<const VectorT>& in, Eigen::Ref<Ve
           "network: expected {} inputs and {} outputs, got {} and {}", net.input_size(),
           net.output_size(), in.size(), out.size());
   a_.head(in.size()) = in;
+  const std::vector<int>& angles = net.angle_inputs();
+  const Eigen::Index k = in.size(), m = static_cast<Eigen::Index>(angles.size());
+  for (Eigen::Index j = 0; j < m; ++j) {
+    const T x = in[angles[static_cast<std::size_t>(j)]];
+    a_[k + j] = std::cos(x);
+    a_[k + m + j] = std::sin(x);
+  }
   for (int l = 0; l < net.num_layers(); ++l) {
     const Layer& layer = net.layer(l);
     const Eigen::Index rows = layer.output_size(), cols = layer.input_size();

@@ -1,5 +1,8 @@
 #include "dsrl/controller/network_policy.h"
 
+#include <cmath>
+#include <vector>
+
 #include "dsrl/controller/policy.h"
 #include "dsrl/core/error.h"
 
@@ -9,27 +12,39 @@ namespace {
 
 class NetworkPolicy final : public env::Policy {
  public:
-  NetworkPolicy(std::shared_ptr<const Network> network, int state_dim, Vector center, Vector half_width)
+  NetworkPolicy(std::shared_ptr<const Network> network, std::vector<bool> angle, Vector center,
+                Vector half_width, Eigen::Index observation_dim)
       : network_(std::move(network)),
         evaluator_(*network_),
-        state_dim_(state_dim),
+        angle_(std::move(angle)),
+        observation_dim_(observation_dim),
         center_(std::move(center)),
         half_width_(std::move(half_width)),
         input_(network_->input_size()),
         output_(network_->output_size()) {}
 
   void act(const Eigen::Ref<const Matrix>& observations, Eigen::Ref<Matrix> actions) override {
-    require(observations.rows() == input_.size() && actions.rows() == output_.size() &&
+    require(observations.rows() == observation_dim_ && actions.rows() == output_.size() &&
                 actions.cols() == observations.cols(),
             "controller: {} x {} observations and {} x {} actions for a network {} -> {}",
             observations.rows(), observations.cols(), actions.rows(), actions.cols(),
-            input_.size(), output_.size());
+            observation_dim_, output_.size());
+    const Eigen::Index n = static_cast<Eigen::Index>(angle_.size());
     for (Eigen::Index c = 0; c < observations.cols(); ++c) {
-      input_ = observations.col(c);
-      if (center_.size() > 0) {
-        input_.head(state_dim_) =
-            center_ + half_width_.cwiseProduct(observations.col(c).head(state_dim_));
+      // dsrl's observation back to the controller's input: the state unscaled, an angle from its
+      // (cos, sin), in (-pi, pi] (dsrl's exports take its cos and sin again, so the branch does
+      // not change their action).
+      Eigen::Index p = 0;
+      for (Eigen::Index i = 0; i < n; ++i) {
+        if (angle_[static_cast<std::size_t>(i)]) {
+          input_[i] = std::atan2(observations(p + 1, c), observations(p, c));
+          p += 2;
+        } else {
+          input_[i] = center_.size() > 0 ? center_[i] + half_width_[i] * observations(p, c) : observations(p, c);
+          ++p;
+        }
       }
+      input_.tail(input_.size() - n) = observations.col(c).tail(observation_dim_ - p);
       evaluator_(input_, output_);
       actions.col(c) = output_;
     }
@@ -38,7 +53,8 @@ class NetworkPolicy final : public env::Policy {
  private:
   std::shared_ptr<const Network> network_;
   Evaluator<double> evaluator_;
-  int state_dim_;
+  std::vector<bool> angle_;  // per state
+  Eigen::Index observation_dim_;
   Vector center_, half_width_;  // empty when the task does not scale its state features
   Vector input_, output_;
 };
@@ -50,18 +66,17 @@ env::PolicyFactory network_policy(std::shared_ptr<const Network> network, const 
   require(network != nullptr, "network_policy: no network");
   check_fits(*network, env, what);
   const task::Task& task = env.task();
-  require(task.features().angles.empty(),
-          "{}: task '{}' observes angles as (cos, sin); a controller network takes the state itself, "
-          "which dsrl does not feed it on such tasks",
-          what, task.name());
+  std::vector<bool> angle(static_cast<std::size_t>(task.state_dim()), false);
+  for (int i : task.features().angles) angle[static_cast<std::size_t>(i)] = true;
   Vector center, half_width;
   if (task.features().scale) {
     center = task.observation_box().center();
     half_width = task.observation_box().half_width();
   }
-  const int n = task.state_dim();
-  return [network = std::move(network), n, center, half_width]() -> std::unique_ptr<env::Policy> {
-    return std::make_unique<NetworkPolicy>(network, n, center, half_width);
+  const Eigen::Index observation_dim = env.observation_dim();
+  return [network = std::move(network), angle, center, half_width,
+          observation_dim]() -> std::unique_ptr<env::Policy> {
+    return std::make_unique<NetworkPolicy>(network, angle, center, half_width, observation_dim);
   };
 }
 

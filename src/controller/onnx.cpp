@@ -4,6 +4,7 @@
 #include <fmt/ranges.h>
 #include <onnx/onnx_pb.h>
 
+#include <algorithm>
 #include <cstring>
 #include <fstream>
 #include <map>
@@ -28,6 +29,22 @@ void add_float_tensor(onnx::GraphProto& graph, const std::string& name, std::vec
   // raw_data is little-endian IEEE 754, which is what float is on every target dsrl builds for.
   static_assert(sizeof(float) == 4);
   t->set_raw_data(std::string(reinterpret_cast<const char*>(values.data()), values.size() * sizeof(float)));
+}
+
+void add_int64_tensor(onnx::GraphProto& graph, const std::string& name, const std::vector<int>& values) {
+  onnx::TensorProto* t = graph.add_initializer();
+  t->set_name(name);
+  t->set_data_type(onnx::TensorProto::INT64);
+  t->add_dims(static_cast<std::int64_t>(values.size()));
+  for (int v : values) t->add_int64_data(v);
+}
+
+onnx::AttributeProto* add_int_attribute(onnx::NodeProto* node, const std::string& name, std::int64_t value) {
+  onnx::AttributeProto* a = node->add_attribute();
+  a->set_name(name);
+  a->set_type(onnx::AttributeProto::INT);
+  a->set_i(value);
+  return a;
 }
 
 std::vector<float> row_major(const Matrix& m) {
@@ -89,6 +106,16 @@ std::string to_onnx(const Network& network, const MetadataProperties& metadata,
   graph.set_name("dsrl_controller");
 
   std::string signal = "obs";
+  if (network.has_angle_inputs()) {
+    // features = [obs, cos(obs[:, angles]), sin(obs[:, angles])], what the first layer takes.
+    add_int64_tensor(graph, "angles.index", network.angle_inputs());
+    add_int_attribute(add_node(graph, "Gather", "angles_gather", {"obs", "angles.index"}, "angles"), "axis", 1);
+    add_node(graph, "Cos", "angles_cos", {"angles"}, "angles_cos");
+    add_node(graph, "Sin", "angles_sin", {"angles"}, "angles_sin");
+    add_int_attribute(add_node(graph, "Concat", "features", {"obs", "angles_cos", "angles_sin"}, "features"),
+                      "axis", 1);
+    signal = "features";
+  }
   for (int l = 0; l < network.num_layers(); ++l) {
     const Layer& layer = network.layer(l);
     const std::string prefix = fmt::format("layer{}", l);
@@ -97,10 +124,7 @@ std::string to_onnx(const Network& network, const MetadataProperties& metadata,
     add_float_tensor(graph, prefix + ".bias", {layer.output_size()}, to_floats(layer.bias));
     onnx::NodeProto* gemm = add_node(graph, "Gemm", prefix + "_gemm",
                                      {signal, prefix + ".weight", prefix + ".bias"}, prefix + "_linear");
-    onnx::AttributeProto* trans_b = gemm->add_attribute();
-    trans_b->set_name("transB");
-    trans_b->set_type(onnx::AttributeProto::INT);
-    trans_b->set_i(1);
+    add_int_attribute(gemm, "transB", 1);
     signal = prefix + "_linear";
     const char* op = nullptr;
     switch (layer.activation) {
@@ -264,13 +288,13 @@ class ChainBuilder {
     open_.reset();
   }
 
-  Network finish() {
+  Network finish(std::vector<int> angle_inputs) {
     close_open_layer();
     if (layers_.empty()) {
       layers_.push_back(Layer{Matrix(scale_.asDiagonal()), shift_, Activation::identity});
-      return Network(std::move(layers_));
+      return Network(std::move(layers_), {}, {}, std::move(angle_inputs));
     }
-    return Network(std::move(layers_), scale_, shift_);
+    return Network(std::move(layers_), scale_, shift_, std::move(angle_inputs));
   }
 
  private:
@@ -294,6 +318,87 @@ const onnx::AttributeProto* find_attribute(const onnx::NodeProto& node, const st
   return nullptr;
 }
 
+std::vector<std::int64_t> read_int64_tensor(const onnx::TensorProto& t, std::string_view what,
+                                            const std::string& where) {
+  if (t.has_raw_data()) {
+    if (t.raw_data().size() % sizeof(std::int64_t) != 0) {
+      fail(what, fmt::format("{}: tensor '{}' has {} bytes of int64 data", where, t.name(), t.raw_data().size()));
+    }
+    std::vector<std::int64_t> v(t.raw_data().size() / sizeof(std::int64_t));
+    std::memcpy(v.data(), t.raw_data().data(), t.raw_data().size());
+    return v;
+  }
+  return {t.int64_data().begin(), t.int64_data().end()};
+}
+
+/// The angle features [x, cos x_A, sin x_A] that dsrl writes before the first layer: a Gather of
+/// the input's columns A, Cos and Sin of them, and a Concat of the input, the cosines and the sines.
+struct AngleFeatures {
+  std::vector<int> inputs;  ///< A, increasing
+  std::string output;       ///< the Concat's output: the signal the chain starts from
+  std::vector<int> nodes;   ///< the four nodes' indices
+};
+
+std::optional<AngleFeatures> angle_features(const onnx::GraphProto& graph, const std::string& input, int rank,
+                                            int width, const std::map<std::string, std::vector<std::int64_t>>& ints,
+                                            std::string_view what) {
+  int gather = -1;
+  for (int k = 0; k < graph.node_size(); ++k) {
+    if (graph.node(k).op_type() == "Gather" && graph.node(k).input_size() == 2 && graph.node(k).input(0) == input) {
+      gather = k;
+      break;
+    }
+  }
+  if (gather < 0) return std::nullopt;
+  const onnx::NodeProto& g = graph.node(gather);
+  const std::string where = describe(g, gather);
+  auto unsupported = [&](const std::string& why) {
+    fail(what, fmt::format("{}: {}; a Gather is read only as angle features [x, cos x_A, sin x_A] "
+                           "(Gather of the input's columns A, Cos and Sin of them, Concat of the input, "
+                           "the cosines and the sines)", where, why));
+  };
+  const onnx::AttributeProto* axis = find_attribute(g, "axis");
+  const std::int64_t a = axis == nullptr ? 0 : axis->i();
+  if (a != rank - 1 && a != -1) unsupported(fmt::format("axis {} is not the input's last", a));
+  const auto found = ints.find(g.input(1));
+  if (found == ints.end()) unsupported("its indices are not a constant int64 tensor");
+  AngleFeatures f;
+  for (std::int64_t i : found->second) {
+    if (i < 0 || i >= width || (!f.inputs.empty() && i <= f.inputs.back())) {
+      unsupported(fmt::format("its indices [{}] are not increasing columns 0..{}", fmt::join(found->second, ", "), width - 1));
+    }
+    f.inputs.push_back(static_cast<int>(i));
+  }
+  if (f.inputs.empty()) unsupported("it gathers no column");
+  std::string cos, sin;
+  int concat = -1;
+  f.nodes.push_back(gather);
+  for (int k = 0; k < graph.node_size(); ++k) {
+    const onnx::NodeProto& node = graph.node(k);
+    const bool on_angles = node.input_size() == 1 && node.input(0) == g.output(0);
+    if (on_angles && node.op_type() == "Cos" && cos.empty()) {
+      cos = node.output(0);
+      f.nodes.push_back(k);
+    } else if (on_angles && node.op_type() == "Sin" && sin.empty()) {
+      sin = node.output(0);
+      f.nodes.push_back(k);
+    }
+  }
+  for (int k = 0; k < graph.node_size(); ++k) {
+    const onnx::NodeProto& node = graph.node(k);
+    if (node.op_type() == "Concat" && node.input_size() == 3 && node.input(0) == input &&
+        !cos.empty() && node.input(1) == cos && !sin.empty() && node.input(2) == sin) {
+      const onnx::AttributeProto* c = find_attribute(node, "axis");
+      if (c == nullptr || (c->i() != rank - 1 && c->i() != -1)) unsupported("the Concat is not along the input's last axis");
+      concat = k;
+    }
+  }
+  if (concat < 0) unsupported("no Cos, Sin and Concat(input, cos, sin) follow it");
+  f.nodes.push_back(concat);
+  f.output = graph.node(concat).output(0);
+  return f;
+}
+
 }  // namespace
 
 ImportedController parse_onnx(const std::string& bytes, std::string_view what) {
@@ -312,8 +417,21 @@ ImportedController parse_onnx(const std::string& bytes, std::string_view what) {
   const onnx::GraphProto& graph = model.graph();
 
   std::map<std::string, Constant> constants;
+  std::map<std::string, std::vector<std::int64_t>> ints;  // index tensors (angle features)
   for (const onnx::TensorProto& t : graph.initializer()) {
-    constants[t.name()] = read_tensor(t, what, "initializer");
+    if (t.data_type() == onnx::TensorProto::INT64) {
+      ints[t.name()] = read_int64_tensor(t, what, "initializer");
+    } else {
+      constants[t.name()] = read_tensor(t, what, "initializer");
+    }
+  }
+  for (int k = 0; k < graph.node_size(); ++k) {
+    const onnx::NodeProto& node = graph.node(k);
+    const onnx::AttributeProto* value = node.op_type() == "Constant" ? find_attribute(node, "value") : nullptr;
+    if (value != nullptr && value->has_t() && value->t().data_type() == onnx::TensorProto::INT64 &&
+        node.output_size() == 1) {
+      ints[node.output(0)] = read_int64_tensor(value->t(), what, describe(node, k));
+    }
   }
   std::vector<const onnx::ValueInfoProto*> inputs;
   for (const onnx::ValueInfoProto& in : graph.input()) {
@@ -341,12 +459,15 @@ ImportedController parse_onnx(const std::string& bytes, std::string_view what) {
   }
   const int n = static_cast<int>(shape.dim(rank - 1).dim_value());
 
-  ChainBuilder chain(n);
-  std::string signal = input.name();
+  const std::optional<AngleFeatures> angles = angle_features(graph, input.name(), rank, n, ints, what);
+  ChainBuilder chain(angles ? n + 2 * static_cast<int>(angles->inputs.size()) : n);
+  std::string signal = angles ? angles->output : input.name();
   for (int k = 0; k < graph.node_size(); ++k) {
     const onnx::NodeProto& node = graph.node(k);
     const std::string where = describe(node, k);
     const std::string& op = node.op_type();
+    if (angles && std::find(angles->nodes.begin(), angles->nodes.end(), k) != angles->nodes.end()) continue;
+    if (op == "Constant" && node.output_size() == 1 && ints.contains(node.output(0))) continue;
     if (!node.domain().empty() && node.domain() != "ai.onnx") {
       fail(what, fmt::format("{}: operator domain '{}' is not supported", where, node.domain()));
     }
@@ -452,7 +573,8 @@ ImportedController parse_onnx(const std::string& bytes, std::string_view what) {
       }
     } else {
       fail(what, fmt::format("{}: unsupported operator '{}' (supported: Gemm, MatMul, Add, Mul, "
-                             "Relu, Tanh, Sigmoid, Identity, Flatten, Constant)", where, op));
+                             "Relu, Tanh, Sigmoid, Identity, Flatten, Constant; Gather, Cos, Sin and "
+                             "Concat as angle features of the input)", where, op));
     }
     signal = node.output(0);
   }
@@ -460,7 +582,8 @@ ImportedController parse_onnx(const std::string& bytes, std::string_view what) {
     fail(what, fmt::format("the graph output '{}' is not the end of the chain from input '{}'",
                            graph.output(0).name(), input.name()));
   }
-  ImportedController result{chain.finish(), {}, input.name(), graph.output(0).name()};
+  ImportedController result{chain.finish(angles ? angles->inputs : std::vector<int>{}), {}, input.name(),
+                             graph.output(0).name()};
   for (const onnx::StringStringEntryProto& entry : model.metadata_props()) {
     result.metadata.emplace_back(entry.key(), entry.value());
   }

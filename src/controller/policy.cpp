@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 #include <fmt/ranges.h>
 
+#include <algorithm>
 #include <charconv>
 #include <cmath>
 #include <nlohmann/json.hpp>
@@ -49,10 +50,6 @@ PolicyMetadata policy_metadata(const env::Env& env) {
   require(!task.actions().is_discrete(),
           "task '{}' has discrete actions: only continuous-action policies can be exported",
           task.name());
-  require(task.features().angles.empty(),
-          "task '{}' observes angles as (cos, sin), which no affine input layer can express: "
-          "export needs a task without angle features",
-          task.name());
   PolicyMetadata m;
   m.task = task.name();
   const env::ObservationKind kind = env.config().observation;
@@ -66,7 +63,7 @@ PolicyMetadata policy_metadata(const env::Env& env) {
   if (kind == env::ObservationKind::rmdp || kind == env::ObservationKind::rmdp_compact) {
     m.inputs.push_back({InputKind::reached, 0});
   }
-  DSRL_ASSERT(static_cast<int>(m.inputs.size()) == env.observation_dim());
+  DSRL_ASSERT(static_cast<int>(m.inputs.size()) == controller_input_dim(env));
   m.dt = task.dt();
   m.deadline = env.deadline();
   m.action_low = env.action_low();
@@ -76,6 +73,63 @@ PolicyMetadata policy_metadata(const env::Env& env) {
   m.reach_reward = env.config().reward_parameters.reach_reward;
   m.fail_reward = env.config().reward_parameters.fail_reward;
   return m;
+}
+
+namespace {
+
+/// The first layer on the controller's inputs [x (unscaled), the other features] and, for angle
+/// states, on their cos and sin (Network's angle features), from the actor's first layer on
+/// dsrl's observation, in which state i is (x_i - c_i) / h_i (scaled tasks) or x_i, and an angle
+/// state is (cos x_i, sin x_i) in place. W obs + b with obs_i = (x_i - c_i) / h_i is
+/// (W_i / h_i) x_i + (b - W_i c_i / h_i): exact in double.
+Layer input_layer(const Layer& first, const env::Env& env) {
+  const task::Task& task = env.task();
+  const std::vector<int>& angles = task.features().angles;
+  const int n = task.state_dim(), m = static_cast<int>(angles.size());
+  const int k = controller_input_dim(env);
+  const Box* box = task.features().scale ? &task.observation_box() : nullptr;
+  Layer out{Matrix::Zero(first.output_size(), k + 2 * m), first.bias, first.activation};
+  int position = 0, angle = 0;
+  for (int i = 0; i < n; ++i) {
+    if (std::find(angles.begin(), angles.end(), i) != angles.end()) {
+      out.weight.col(k + angle) = first.weight.col(position);
+      out.weight.col(k + m + angle) = first.weight.col(position + 1);
+      ++angle;
+      position += 2;
+    } else if (box != nullptr) {
+      const double h = box->half_width()[i], c = box->center()[i];
+      out.weight.col(i) = first.weight.col(position) / h;
+      out.bias -= first.weight.col(position) * (c / h);
+      ++position;
+    } else {
+      out.weight.col(i) = first.weight.col(position++);
+    }
+  }
+  for (int e = n; e < k; ++e) out.weight.col(e) = first.weight.col(position++);
+  DSRL_ASSERT(position == env.observation_dim());
+  return out;
+}
+
+/// The angle states in increasing order: the network's angle inputs.
+std::vector<int> angle_states(const task::Task& task) {
+  std::vector<int> angles = task.features().angles;
+  std::sort(angles.begin(), angles.end());
+  return angles;
+}
+
+}  // namespace
+
+std::optional<std::string> export_limitation(const task::Task& task) {
+  if (task.features().angles.empty()) return std::nullopt;
+  std::vector<std::string> angles;
+  for (int i : task.features().angles) angles.push_back(fmt::format("x{}", i + 1));
+  return fmt::format("task '{}' observes {} as (cos, sin): its policy exports to onnx and c, not to "
+                     "polar or verisig (they take only affine input layers)",
+                     task.name(), fmt::join(angles, ", "));
+}
+
+int controller_input_dim(const env::Env& env) {
+  return env.observation_dim() - static_cast<int>(env.task().features().angles.size());
 }
 
 ExportedPolicy export_sac_policy(const nn::Mlp<float>& actor, const env::Env& env) {
@@ -94,42 +148,28 @@ ExportedPolicy export_sac_policy(const nn::Mlp<float>& actor, const env::Env& en
   out.bias = Vector(out.bias.head(a));
   out.activation = Activation::tanh;
 
-  // obs_i = (x_i - c_i) / h_i for the state entries: W obs + b = (W D) x + (b - W D c).
-  if (env.task().features().scale) {
-    const Box& box = env.task().observation_box();
-    Vector d = Vector::Ones(n), shift = Vector::Zero(n);
-    for (int i = 0; i < env.task().state_dim(); ++i) {
-      d[i] = 1.0 / box.half_width()[i];
-      shift[i] = -box.center()[i] * d[i];
-    }
-    Layer& first = layers.front();
-    first.bias += first.weight * shift;
-    first.weight = first.weight * d.asDiagonal();
-  }
+  layers.front() = input_layer(layers.front(), env);
 
   // low + (y + 1)/2 (high - low) = y (high - low)/2 + (high + low)/2.
   const Vector scale = 0.5 * (metadata.action_high - metadata.action_low);
   const Vector offset = 0.5 * (metadata.action_high + metadata.action_low);
-  return {Network(std::move(layers), scale, offset), std::move(metadata)};
+  return {Network(std::move(layers), scale, offset, angle_states(env.task())), std::move(metadata)};
 }
 
 void controller_input(const env::Env& env, Eigen::Ref<Vector> out) {
-  require(out.size() == env.observation_dim(), "controller input: buffer has {} entries, expected {}",
-          out.size(), env.observation_dim());
-  require(env.task().features().angles.empty(),
-          "controller input: task '{}' observes angles, which exported controllers do not take",
-          env.task().name());
-  out = env.observation();
-  out.head(env.task().state_dim()) = env.state();
+  const int k = controller_input_dim(env), n = env.task().state_dim();
+  require(out.size() == k, "controller input: buffer has {} entries, expected {}", out.size(), k);
+  out.head(n) = env.state();
+  out.tail(k - n) = env.observation().tail(k - n);
 }
 
 void check_fits(const Network& network, const env::Env& env, std::string_view what) {
   require(!env.discrete_actions(), "{}: task '{}' has discrete actions; a controller network "
           "gives continuous ones", what, env.task().name());
-  require(network.input_size() == env.observation_dim(),
+  require(network.input_size() == controller_input_dim(env),
           "{}: controller takes {} inputs, but task '{}' with '{}' observations gives {}", what,
           network.input_size(), env.task().name(), env::to_string(env.config().observation),
-          env.observation_dim());
+          controller_input_dim(env));
   require(network.output_size() == env.action_dim(),
           "{}: controller gives {} outputs, but task '{}' takes {} actions", what,
           network.output_size(), env.task().name(), env.action_dim());

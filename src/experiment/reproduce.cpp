@@ -1,6 +1,7 @@
 #include "dsrl/experiment/reproduce.h"
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 
 #include <algorithm>
 #include <chrono>
@@ -50,6 +51,7 @@ void check_options(const ReproduceOptions& o) {
   if (o.stl_variant) reward::parse_stl_variant(*o.stl_variant);
   require(o.budget.eval_points >= 1 && o.budget.curve_points >= 1,
           "reproduce: the budget's evaluation points must be >= 1");
+  require(!o.optimal_points || *o.optimal_points >= 1, "reproduce: P*'s points must be >= 1");
 }
 
 }  // namespace
@@ -119,11 +121,40 @@ std::vector<Cell> comparison_cells(const std::string& task_name, const std::vect
       c.kind.assign(1, task.is_reach_avoid() ? 'A' : 'R');  // assign(char): GCC 12 -Wrestrict false positive on literals
       c.deadline = deadline;
       c.reward = reward;
-      c.observation = observation.value_or(reward == "ds" ? "rmdp" : "plain");
+      // ds on train's default observation, so that compare's ds cell is what `dsrl train` gives.
+      c.observation = observation.value_or(reward == "ds" ? run::RunConfig{}.obs : "plain");
       cells.push_back(c);
     }
   }
   return cells;
+}
+
+int optimal_points(const ReproduceOptions& o, const task::Task& task) {
+  if (o.optimal_points) return *o.optimal_points;
+  const bool linear = dynamic_cast<const plant::LinearPlant*>(&task.plant()) != nullptr;
+  return std::min(o.budget.eval_points,
+                  linear ? o.budget.optimal_points_linear : o.budget.optimal_points_nonlinear);
+}
+
+std::string describe_setup(const ReproduceOptions& o) {
+  std::vector<std::string> observations, tasks;
+  for (const Cell& c : o.table == 0 ? o.cells : table_cells(o.table, o.observation)) {
+    const std::string entry = fmt::format("{} on {}", c.reward, c.observation);
+    if (std::find(observations.begin(), observations.end(), entry) == observations.end()) observations.push_back(entry);
+    if (std::find(tasks.begin(), tasks.end(), c.task) == tasks.end()) tasks.push_back(c.task);
+  }
+  std::vector<std::string> stars;
+  for (const std::string& name : tasks) {
+    const int points = optimal_points(o, task::load_task(name));
+    stars.push_back(points == o.budget.eval_points
+                        ? fmt::format("{} states", points)
+                        : fmt::format("the first {} of them{}", points,
+                                      o.optimal_points ? "" : fmt::format(" (the {} budget's cap for this plant)", o.budget.name)));
+  }
+  return fmt::format("{}; train's default observation is {}; each run evaluated on {} states (seed {}); "
+                     "P* bracketed on {}",
+                     fmt::join(observations, ", "), run::RunConfig{}.obs, o.budget.eval_points, o.eval_seed,
+                     fmt::join(stars, ", "));
 }
 
 std::string output_stem(const ReproduceOptions& o) {
@@ -175,9 +206,7 @@ ReproduceResult reproduce_table(const ReproduceOptions& o) {
       const task::Task task = task::load_task(row.task);
       eval::OptimalConfig config;
       config.deadline = row.deadline;
-      const bool linear = dynamic_cast<const plant::LinearPlant*>(&task.plant()) != nullptr;
-      config.points = std::min(o.budget.eval_points, linear ? o.budget.optimal_points_linear
-                                                            : o.budget.optimal_points_nonlinear);
+      config.points = optimal_points(o, task);
       config.seed = o.eval_seed;
       config.budget = o.budget.optimal_budget;
       row.result = eval::optimal_bracket(task, config);

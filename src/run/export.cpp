@@ -97,21 +97,50 @@ ExportResult export_run(const std::string& dir, const ExportOptions& options) {
   stem.replace_extension();
   const task::Task& task = run.env.task();
   const int deadline = run.env.deadline();
-  auto write = [&](const std::string& suffix, auto make) {
-    const std::string path = stem.string() + suffix;
+  auto write = [&](const std::string& path, auto make) {
     std::string text;
     try {
       text = make();
     } catch (const InvalidArgument& e) {
       result.notes.push_back(fmt::format("{} not written: {}", path, e.what()));
-      return;
+      return false;
     }
     controller::write_text_file(path, text);
     result.files.push_back(path);
+    return true;
   };
-  write(".system.json", [&] { return controller::polar_system_json(task); });
-  write(".spec.json", [&] { return controller::polar_specification_json(task, deadline); });
-  write(".problem.txt", [&] { return controller::verification_problem_text(task, deadline); });
+  // polar_tool reads the system file, which names POLAR's network: the export itself, or for the
+  // other formats the same network in POLAR's format beside it.
+  fs::path network = out;
+  bool have_network = true;
+  if (options.format != ExportFormat::polar) {
+    network = stem.string() + ".polar.txt";
+    have_network = write(network.string(), [&] { return controller::to_polar(policy.network); });
+  }
+  const std::string system = stem.string() + ".system.json";
+  if (have_network) {
+    write(system, [&] { return controller::polar_system_json(task, network.filename().string()); });
+  } else {
+    result.notes.push_back(fmt::format("{} not written: it would name a POLAR network, and there is none", system));
+  }
+  if (!policy.metadata.state_feedback()) {
+    result.notes.push_back(fmt::format(
+        "POLAR feeds its network the state alone; this policy takes {} inputs ('{}' observations): "
+        "polar_tool needs a policy trained on plain observations",
+        policy.metadata.inputs.size(), policy.metadata.observation));
+  }
+  const std::string spec = stem.string() + ".spec.json";
+  if (write(spec, [&] { return controller::polar_specification_json(task, deadline); })) {
+    for (const std::string& set : controller::polar_safe_set(task).left_out) {
+      result.notes.push_back(fmt::format(
+          "{}: POLAR's safe_set leaves out {} (its outside is no conjunction of constraints); "
+          "check it on POLAR's flowpipe", spec, set));
+    }
+  }
+  controller::PolarSettings settings;
+  settings.output_filename = stem.filename().string();
+  write(stem.string() + ".settings.json", [&] { return controller::polar_settings_json(task, settings); });
+  write(stem.string() + ".problem.txt", [&] { return controller::verification_problem_text(task, deadline); });
   return result;
 }
 

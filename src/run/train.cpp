@@ -11,6 +11,7 @@
 #include "dsrl/agent/dgpq.h"
 #include "dsrl/agent/dgpq_theorem.h"
 #include "dsrl/agent/sac_learner.h"
+#include "dsrl/controller/policy.h"
 #include "dsrl/core/error.h"
 #include "dsrl/eval/evaluate.h"
 #include "dsrl/run/progress.h"
@@ -225,6 +226,9 @@ TrainSummary train(const RunConfig& given, const RunDirectory& dir, const TrainO
   learner->learn(until, &keeper);
 
   TrainSummary s;
+  if (config.agent == "sac") {
+    if (std::optional<std::string> note = controller::export_limitation(env.task())) s.notes.push_back(*note);
+  }
   s.algorithm = learner->algorithm();
   s.unit = agent::to_string(learner->unit());
   s.steps = learner->counters().steps;

@@ -335,10 +335,21 @@ class BackSubstitution {
 
 }  // namespace
 
+namespace {
+
+void require_affine_inputs(const controller::Network& network) {
+  require(!network.has_angle_inputs(),
+          "network bounds: the network takes the cos and sin of angle inputs, which these bounds "
+          "(affine layers and their activations) do not cover");
+}
+
+}  // namespace
+
 Zonotope network_image(const controller::Network& network, const Zonotope& input, int shared,
                        const NetworkPrecision& precision, const NetworkImageOptions& options) {
   require(input.dim() == network.input_size(),
           "network bounds: {} inputs for a network of {}", input.dim(), network.input_size());
+  require_affine_inputs(network);
   DSRL_ASSERT(shared >= 0 && shared <= input.columns());
   const bool zonotope = options.method != BoundMethod::interval;
   const bool linear = options.method == BoundMethod::linear;
@@ -503,6 +514,7 @@ OutputBounds network_output_bounds(const controller::Network& network, const Box
   require(inputs.dim() == network.input_size(),
           "network bounds: the input box has {} dimensions, the network takes {} inputs",
           inputs.dim(), network.input_size());
+  require_affine_inputs(network);
   const Zonotope input = Zonotope::from_box(inputs.low(), inputs.high());
   NetworkImageOptions options;
   options.method = method;

@@ -79,7 +79,10 @@ TEST(ClosedLoopCli, AttitudeRunExportsInEveryFormat) {
     ASSERT_EQ(r.exit_code, 0) << format << ": " << r.err;
     const auto j = nlohmann::json::parse(r.out);
     EXPECT_EQ(j.at("observation"), "plain");
-    EXPECT_EQ(j.at("files").size(), std::string(format) == "c" ? 5u : 4u) << j.dump();
+    // The network (and the C header), POLAR's network unless it is the export, POLAR's system,
+    // specification and settings files, the text.
+    const std::size_t files = std::string(format) == "c" ? 7u : std::string(format) == "polar" ? 5u : 6u;
+    EXPECT_EQ(j.at("files").size(), files) << j.dump();
     for (const auto& f : j.at("files")) EXPECT_GT(fs::file_size(f.get<std::string>()), 0u) << f;
   }
   // A plain policy is a state-feedback controller: as ONNX it evaluates to the run's rate.

@@ -42,7 +42,7 @@ TEST(CompareCli, UserTaskFileRewardsByDeadlines) {
   std::set<std::pair<int, std::string>> cells;
   for (const auto& row : j.at("rows")) {
     EXPECT_EQ(row.at("task"), task);
-    EXPECT_EQ(row.at("obs"), row.at("reward") == "ds" ? "rmdp" : "plain");
+    EXPECT_EQ(row.at("obs"), row.at("reward") == "ds" ? "rmdp-compact" : "plain");  // train's default for ds
     const double ds = row.at("ds_rate");
     EXPECT_GE(ds, 0.0);
     EXPECT_LE(ds, 1.0);
@@ -52,6 +52,11 @@ TEST(CompareCli, UserTaskFileRewardsByDeadlines) {
       {15, "ds"}, {15, "distance"}, {25, "ds"}, {25, "distance"}};
   EXPECT_EQ(cells, expected);
   ASSERT_EQ(j.at("optimal").size(), 2u);  // one P* bracket per deadline
+  // It says what it uses: the tiny budget evaluates runs on 100 states and caps P* at 50 (linear).
+  EXPECT_EQ(j.at("setup"), "ds on rmdp-compact, distance on plain; train's default observation is "
+                           "rmdp-compact; each run evaluated on 100 states (seed 20240); P* bracketed "
+                           "on the first 50 of them (the tiny budget's cap for this plant)");
+  for (const auto& star : j.at("optimal")) EXPECT_EQ(star.at("points"), 50);
   for (const char* file : {"compare.md", "compare.csv", "compare.json"})
     EXPECT_TRUE(std::filesystem::exists(dir + "/" + file)) << file;
   const std::string md = read_file(dir + "/compare.md");

@@ -4,6 +4,7 @@
 #include <nlohmann/json.hpp>
 
 #include <fstream>
+#include <sstream>
 #include <string>
 
 #include "cli_harness.h"
@@ -110,6 +111,79 @@ TEST(StlCli, EvalSemanticsOption) {
   EXPECT_EQ(p["prefix"], nlohmann::json::parse("[-2, -2, -2, -2]"));
   const CommandResult text = run_dsrl("stl eval --semantics rtamt" + formula);
   EXPECT_EQ(text.out, "robustness: -1 (violated)\n");
+}
+
+// RTAMT's discrete-time offline dataset (tests/python/api/test_stl_discrete_time_offline_specification.py):
+// time 0..4, req = [100, -1, -2, 5, -1], gnt = [20, -2, 10, 4, -1]; and the [[time, value], ...]
+// each of its tests expects from spec.evaluate (RTAMT reads a bare signal `req` as req > 0 here).
+const char* kRtamtDataset = "req,gnt\n100,20\n-1,-2\n-2,10\n5,4\n-1,-1\n";
+
+struct SignalCase {
+  std::string formula;
+  std::string semantics;
+  std::string expected;  // RTAMT's published output, as JSON pairs
+};
+
+TEST(StlCli, EvalAllGivesRtamtsOfflineSignal) {
+  const std::string dir = make_temp_dir();
+  const std::string csv = write_file(dir, "rtamt.csv", kRtamtDataset);
+  const SignalCase cases[] = {
+      // test_historically: past time, at every step (not the value at 0 on every prefix)
+      {"historically(req > 0)", "rtamt", "[[0, 100], [1, -1], [2, -2], [3, -2], [4, -2]]"},
+      {"historically(req > 0)", "paper", "[[0, 100], [1, -1], [2, -2], [3, -2], [4, -2]]"},
+      // test_once_1_2: an empty window at step 0 is -inf
+      {"once[1,2](req > 0)", "rtamt", "[[0, \"-inf\"], [1, 100], [2, 100], [3, -1], [4, 5]]"},
+      // test_historically_1_2
+      {"historically[1,2](req > 0)", "rtamt", "[[0, \"inf\"], [1, 100], [2, -1], [3, -2], [4, -2]]"},
+      // test_since: RTAMT's semantics; the paper's Eq. 5 also reads req at the step gnt is read
+      // (by hand: S(t) = min(req(t), max(gnt(t), S(t-1))) = [20, -1, -2, 4, -1])
+      {"(req > 0) since (gnt > 0)", "rtamt", "[[0, 20], [1, -1], [2, 10], [3, 5], [4, -1]]"},
+      {"(req > 0) since (gnt > 0)", "paper", "[[0, 20], [1, -1], [2, -2], [3, 4], [4, -1]]"},
+      // future operators: test_eventually_0_1, test_always_0_1, test_until_0_1
+      {"eventually[0,1](req > 0)", "rtamt", "[[0, 100], [1, -1], [2, 5], [3, 5], [4, -1]]"},
+      {"always[0,1](req > 0)", "paper", "[[0, -1], [1, -2], [2, -2], [3, -1], [4, -1]]"},
+      {"(req > 0) until[0,1] (gnt > 0)", "rtamt", "[[0, 20], [1, -1], [2, 10], [3, 4], [4, -1]]"},
+      // test_previous, test_rise
+      {"prev(req > 0)", "rtamt", "[[0, \"inf\"], [1, 100], [2, -1], [3, -2], [4, 5]]"},
+      {"rise(req > 0)", "rtamt", "[[0, 100], [1, -100], [2, -2], [3, 2], [4, -5]]"},
+  };
+  for (const SignalCase& c : cases) {
+    SCOPED_TRACE(c.formula + " under " + c.semantics);
+    const std::string args = "stl eval --formula '" + c.formula + "' --trace " + csv + " --semantics " + c.semantics + " --all";
+    const CommandResult json = run_dsrl(args + " --json");
+    ASSERT_EQ(json.exit_code, 0) << json.err;
+    const auto j = nlohmann::json::parse(json.out);
+    EXPECT_EQ(j["signal"], nlohmann::json::parse(c.expected)) << j["signal"].dump();
+    EXPECT_EQ(j["robustness"], j["signal"][0][1]);  // rho at 0 is the signal's first value
+
+    // The CSV holds the same numbers, one step a row.
+    const CommandResult text = run_dsrl(args);
+    ASSERT_EQ(text.exit_code, 0) << text.err;
+    std::string csv_expected = "step,robustness\n";
+    for (const auto& pair : nlohmann::json::parse(c.expected)) {
+      const auto& v = pair[1];
+      std::ostringstream value;
+      if (v.is_string()) {
+        value << v.get<std::string>();
+      } else {
+        value << v.get<double>();
+      }
+      csv_expected += std::to_string(pair[0].get<int>()) + "," + value.str() + "\n";
+    }
+    EXPECT_EQ(text.out, csv_expected);
+  }
+}
+
+TEST(StlCli, EvalAllWithPrefixAndACutWindow) {
+  const std::string dir = make_temp_dir();
+  const std::string csv = write_file(dir, "rtamt.csv", kRtamtDataset);
+  // F[0,1] at step 4 sees step 4 alone (cut): req(4) = -1. The prefix column is the online
+  // monitor's value at 0 on s_0..s_t: 100 from the first sample on.
+  const CommandResult r = run_dsrl("stl eval --formula 'F[0,1](req > 0)' --trace " + csv + " --all --prefix");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(r.out, "step,robustness,prefix\n0,100,100\n1,-1,100\n2,5,100\n3,5,100\n4,-1,100\n");
+  EXPECT_NE(r.err.find("the windows of steps 4..4 run past the trace's end and were cut"), std::string::npos)
+      << r.err;
 }
 
 TEST(StlCli, EvalBoundsInTimeUnits) {

@@ -154,40 +154,6 @@ TEST(VerisigYaml, ParsesBackToTheSameController) {
 
 // --- C export ---------------------------------------------------------------------------------
 
-/// Compiles C sources with the system compiler, warnings as errors; returns the program's path.
-std::string compile(const TempDir& dir, const std::vector<std::string>& sources, const std::string& program) {
-  std::string command = "cc -std=c99 -O2 -Wall -Wextra -pedantic -Werror";
-  for (const std::string& s : sources) command += " '" + s + "'";
-  command += " -lm -o '" + dir.file(program) + "'";
-  const std::string log = dir.file(program + ".log");
-  EXPECT_EQ(testing::run(command, log), 0) << command << "\n" << testing::read_text(log);
-  return dir.file(program);
-}
-
-constexpr const char* kActHarness = R"C(
-#include <stdio.h>
-#include "policy.h"
-int main(void) {
-  float obs[policy_OBS_DIM], act[policy_ACT_DIM];
-  for (;;) {
-    int i;
-    for (i = 0; i < policy_OBS_DIM; ++i) {
-      if (scanf("%f", &obs[i]) != 1) return 0;
-    }
-    policy_act(obs, act);
-    for (i = 0; i < policy_ACT_DIM; ++i) printf("%.9g ", act[i]);
-    printf("\n");
-  }
-}
-)C";
-
-std::vector<double> read_numbers(const std::string& path) {
-  std::istringstream in(testing::read_text(path));
-  std::vector<double> values;
-  for (double v; in >> v;) values.push_back(v);
-  return values;
-}
-
 class CExportTest : public ::testing::TestWithParam<std::pair<const char*, ObservationKind>> {};
 
 TEST_P(CExportTest, CompiledCodeGivesThePolicysActions) {
@@ -199,8 +165,8 @@ TEST_P(CExportTest, CompiledCodeGivesThePolicysActions) {
   EXPECT_EQ(code.flops, policy.network.flops());
   EXPECT_NE(code.header.find(fmt::format("{:.0f} floating-point operations per call", code.flops)), std::string::npos);
   write_c(code, dir.path().string());
-  testing::write_text(dir.file("main.c"), kActHarness);
-  const std::string program = compile(dir, {dir.file("main.c"), dir.file("policy.c")}, "act");
+  testing::write_text(dir.file("main.c"), testing::kActHarness);
+  const std::string program = testing::compile(dir, {dir.file("main.c"), dir.file("policy.c")}, "act");
 
   testing::ReferencePolicy reference(actor, env);
   Rng rng(3);
@@ -221,7 +187,7 @@ TEST_P(CExportTest, CompiledCodeGivesThePolicysActions) {
   }
   testing::write_text(dir.file("obs.txt"), input);
   ASSERT_EQ(testing::run("'" + program + "' < '" + dir.file("obs.txt") + "'", dir.file("act.txt")), 0);
-  const std::vector<double> actions = read_numbers(dir.file("act.txt"));
+  const std::vector<double> actions = testing::read_numbers(dir.file("act.txt"));
   ASSERT_EQ(actions.size(), expected.size() * env.action_dim());
   double worst = 0.0;
   for (std::size_t k = 0; k < expected.size(); ++k) {
@@ -349,7 +315,7 @@ TEST_P(CEpisodeTest, KeepsTimeBalanceAndReachedAsDsrlDoes) {
   TempDir dir;
   write_c(code, dir.path().string());
   testing::write_text(dir.file("main.c"), kEpisodeHarness);
-  const std::string program = compile(dir, {dir.file("main.c"), dir.file("policy.c")}, "episode");
+  const std::string program = testing::compile(dir, {dir.file("main.c"), dir.file("policy.c")}, "episode");
 
   testing::ReferencePolicy reference(actor, env);
   Rng rng(17);
@@ -385,7 +351,7 @@ TEST_P(CEpisodeTest, KeepsTimeBalanceAndReachedAsDsrlDoes) {
   testing::write_text(dir.file("episodes.txt"), input);
   ASSERT_EQ(testing::run("'" + program + "' < '" + dir.file("episodes.txt") + "'", dir.file("act.txt")), 0)
       << testing::read_text(dir.file("act.txt"));
-  const std::vector<double> actions = read_numbers(dir.file("act.txt"));
+  const std::vector<double> actions = testing::read_numbers(dir.file("act.txt"));
   ASSERT_EQ(actions.size(), expected.size() * env.action_dim());
   double worst = 0.0;
   for (std::size_t k = 0; k < expected.size(); ++k) {
@@ -419,42 +385,6 @@ TEST(CExport, RmdpWithARewardItCannotReproduceSaysWhatTheLoopMustSupply) {
 }
 
 // --- verifier files ---------------------------------------------------------------------------
-
-TEST(VerifierFiles, PolarSystemOfTheDcMotor) {
-  const nlohmann::json j = nlohmann::json::parse(polar_system_json(task::builtin_task("dcmotor")));
-  EXPECT_EQ(j["num_of_states"], 3);
-  EXPECT_EQ(j["num_of_control"], 1);
-  EXPECT_EQ(j["state_name_list"], (std::vector<std::string>{"x1", "x2", "x3"}));
-  EXPECT_EQ(j["control_name_list"], (std::vector<std::string>{"u1"}));
-  // A = [0 1 0; 0 -b/J K/J; 0 -K/L -R/L] = [0 1 0; 0 -10 1; 0 -0.02 -2], B = (0, 0, 1/L = 2).
-  EXPECT_EQ(j["ode_list"], (std::vector<std::string>{"1 * x2", "-10 * x2 + 1 * x3", "-0.02 * x2 - 2 * x3 + 2 * u1"}));
-  EXPECT_EQ(j["control_stepsize"], 0.1);
-  const nlohmann::json a = nlohmann::json::parse(polar_system_json(task::builtin_task("attitude")));
-  EXPECT_EQ(a["ode_list"].size(), 6u);
-  EXPECT_THROW(polar_system_json(task::builtin_task("pendulum")), InvalidArgument);
-  EXPECT_THROW(polar_system_json(task::builtin_task("chain")), InvalidArgument);
-}
-
-TEST(VerifierFiles, PolarSpecificationAndText) {
-  const task::Task attitude = task::builtin_task("attitude");
-  const nlohmann::json j = nlohmann::json::parse(polar_specification_json(attitude, 20));
-  EXPECT_EQ(j["init"], std::vector<std::string>(6, "-1:1"));
-  EXPECT_EQ(j["time_steps"], 20);
-  EXPECT_TRUE(j["unsafe"].empty());  // a ball, which POLAR's single box cannot hold
-  EXPECT_EQ(j["unsafe_sets"][0]["ball"]["radius"], 0.3);
-  EXPECT_EQ(j["target"]["ball"]["center"], std::vector<double>(6, 0.0));
-  EXPECT_EQ(j["state_limit"], std::vector<std::string>(6, "-10:10"));
-  EXPECT_EQ(j["spec"], attitude.spec(20));
-  const std::string text = verification_problem_text(attitude, 20);
-  EXPECT_NE(text.find("deadline T: 20 steps (2 s)"), std::string::npos) << text;
-  EXPECT_NE(text.find("x1' = "), std::string::npos);
-  EXPECT_NE(text.find("unsafe set 1 (avoid at every step 1..T): ball ||x - c|| <= 0.3"), std::string::npos);
-  const std::string dc = verification_problem_text(task::builtin_task("dcmotor"), 15);
-  EXPECT_NE(dc.find("x' = A x + B u"), std::string::npos);
-  EXPECT_NE(dc.find("Ad (3 x 3)"), std::string::npos);
-  EXPECT_THROW(polar_specification_json(attitude, 0), InvalidArgument);
-}
-
 
 TEST(VerifierFiles, SetsWithoutACentreKeepTheirForm) {
   const task::Task t = union_target_integrator();

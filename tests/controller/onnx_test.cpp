@@ -232,7 +232,8 @@ TEST(OnnxImport, BadFilesGiveOneLineErrorsNamingTheNode) {
     const std::string path = save(model, dir.file("softplus.onnx"));
     EXPECT_EQ(read_error(path),
               path + ": node 'layer0_relu' (Softplus): unsupported operator 'Softplus' (supported: Gemm, "
-                     "MatMul, Add, Mul, Relu, Tanh, Sigmoid, Identity, Flatten, Constant)");
+                     "MatMul, Add, Mul, Relu, Tanh, Sigmoid, Identity, Flatten, Constant; Gather, Cos, "
+                     "Sin and Concat as angle features of the input)");
   }
   {
     onnx::ModelProto model = small_model();

@@ -87,15 +87,11 @@ TEST(PolicyMetadata, PropertiesRoundTrip) {
   EXPECT_THROW(parse_input_name("x0"), InvalidArgument);
 }
 
-TEST(ExportSacPolicy, RefusesWhatAnAffineLayerCannotExpress) {
+TEST(ExportSacPolicy, RefusesDiscreteActionsAndWrongSizes) {
+  // Angle features are exported as Network's angle inputs (angle_export_test.cpp).
   const env::Env pendulum = make_env("pendulum", ObservationKind::plain);
   const nn::Mlp<float> actor = testing::random_actor(pendulum.observation_dim(), 1, {8}, 1);
-  try {
-    export_sac_policy(actor, pendulum);
-    FAIL() << "angle features were exported";
-  } catch (const InvalidArgument& e) {
-    EXPECT_NE(std::string(e.what()).find("angles"), std::string::npos) << e.what();
-  }
+  EXPECT_EQ(export_sac_policy(actor, pendulum).network.angle_inputs(), std::vector<int>{0});
   EXPECT_THROW(policy_metadata(make_env("dcmotor-discrete", ObservationKind::plain)), InvalidArgument);
   const env::Env dcmotor = make_env("dcmotor", ObservationKind::time);
   EXPECT_THROW(export_sac_policy(testing::random_actor(3, 1, {8}, 1), dcmotor), InvalidArgument);

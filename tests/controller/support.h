@@ -132,4 +132,39 @@ inline env::Env make_env(const std::string& task, env::ObservationKind observati
   return make_env(task::builtin_task(task), observation, reward);
 }
 
+/// Compiles C sources with the system compiler, warnings as errors; returns the program's path.
+inline std::string compile(const TempDir& dir, const std::vector<std::string>& sources, const std::string& program) {
+  std::string command = "cc -std=c99 -O2 -Wall -Wextra -pedantic -Werror";
+  for (const std::string& s : sources) command += " '" + s + "'";
+  command += " -lm -o '" + dir.file(program) + "'";
+  const std::string log = dir.file(program + ".log");
+  EXPECT_EQ(run(command, log), 0) << command << "\n" << read_text(log);
+  return dir.file(program);
+}
+
+/// A C program that reads observations from stdin and prints policy_act's actions, a line each.
+inline constexpr const char* kActHarness = R"C(
+#include <stdio.h>
+#include "policy.h"
+int main(void) {
+  float obs[policy_OBS_DIM], act[policy_ACT_DIM];
+  for (;;) {
+    int i;
+    for (i = 0; i < policy_OBS_DIM; ++i) {
+      if (scanf("%f", &obs[i]) != 1) return 0;
+    }
+    policy_act(obs, act);
+    for (i = 0; i < policy_ACT_DIM; ++i) printf("%.9g ", act[i]);
+    printf("\n");
+  }
+}
+)C";
+
+inline std::vector<double> read_numbers(const std::string& path) {
+  std::istringstream in(read_text(path));
+  std::vector<double> values;
+  for (double v; in >> v;) values.push_back(v);
+  return values;
+}
+
 }  // namespace dsrl::controller::testing

@@ -8,7 +8,9 @@
 
 #include <filesystem>
 #include <limits>
+#include <nlohmann/json.hpp>
 
+#include "dsrl/core/archive.h"
 #include "dsrl/core/error.h"
 #include "dsrl/run/evaluate.h"
 #include "dsrl/run/export.h"
@@ -58,9 +60,16 @@ TEST(ExportRun, OnnxReadBackActsLikeTheRun) {
   ExportOptions options;
   options.out = out;
   const ExportResult exported = export_run(run, options);
-  ASSERT_EQ(exported.files.size(), 4u);
+  // The network, POLAR's network beside it (which the system file names), POLAR's system,
+  // specification and settings files, the text description.
+  ASSERT_EQ(exported.files.size(), 6u);
   EXPECT_EQ(exported.files[0], out);
   for (const std::string& f : exported.files) EXPECT_TRUE(fs::exists(f)) << f;
+  const fs::path folder = fs::path(out).parent_path();
+  const nlohmann::json system = nlohmann::json::parse(read_text_file((folder / "policy.system.json").string()));
+  EXPECT_EQ(system.at("neural_network"), "policy.polar.txt");
+  EXPECT_TRUE(fs::exists(folder / "policy.polar.txt"));
+  EXPECT_TRUE(fs::exists(folder / "policy.settings.json"));
   EXPECT_EQ(exported.metadata.observation, "rmdp");
   EXPECT_GT(exported.flops, 0.0);
 

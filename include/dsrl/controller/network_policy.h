@@ -14,10 +14,10 @@ namespace dsrl::controller {
 
 /// Policies evaluating `network` in double on env's observations: each observation column is
 /// turned into the controller input (the state entries unscaled by the task's observation box
-/// where the task scales them, the other entries as they are) and the network's output is the
-/// action (the environment clips it to the box if its config says so). The factory and the
-/// policies it makes share the network.
-/// @throws InvalidArgument as check_fits (naming `what`), or for a task with angle features.
+/// where the task scales them, an angle the task observes as (cos, sin) as atan2(sin, cos), the
+/// other entries as they are) and the network's output is the action (the environment clips it
+/// to the box if its config says so). The factory and the policies it makes share the network.
+/// @throws InvalidArgument as check_fits (naming `what`).
 env::PolicyFactory network_policy(std::shared_ptr<const Network> network, const env::Env& env,
                                   std::string_view what);
 

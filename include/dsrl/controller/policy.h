@@ -9,6 +9,7 @@
 //
 // On `plain` observations it is a pure state-feedback controller u = pi(x).
 
+#include <optional>
 #include <string>
 #include <utility>
 #include <vector>
@@ -60,21 +61,31 @@ struct ExportedPolicy {
 };
 
 /// The metadata of controllers for env (its task, observation, deadline, reward and action box).
-/// @throws InvalidArgument for a task with discrete actions or angle features (cos, sin of a state
-/// entry cannot be folded into an affine layer).
+/// @throws InvalidArgument for a task with discrete actions.
 PolicyMetadata policy_metadata(const env::Env& env);
 
+/// One line when a task's policies cannot go to every export format, for `dsrl train` to say
+/// before anyone exports: on a task that observes angles as (cos, sin), POLAR and Verisig, which
+/// take only affine input layers. Nothing otherwise.
+std::optional<std::string> export_limitation(const task::Task& task);
+
+/// The number of controller inputs on env: its observation's size, less one per angle state (the
+/// controller takes the angle, not its cos and sin).
+int controller_input_dim(const env::Env& env);
+
 /// The deterministic policy of a SAC actor trained on env (actor: obs_dim -> 2A, the means then the
-/// log-stds), as described at the top of this file.
+/// log-stds), as described at the top of this file. On a task that observes angles as (cos, sin)
+/// the network takes the angle and computes them itself (Network's angle inputs): ONNX and C
+/// carry that, POLAR and Verisig, which take only affine input layers, refuse it.
 /// @throws InvalidArgument as policy_metadata, or if the actor's sizes do not match env.
 ExportedPolicy export_sac_policy(const nn::Mlp<float>& actor, const env::Env& env);
 
-/// The exported network's input for env's current observation (state unscaled); out has
-/// env.observation_dim() entries. Allocates nothing.
-/// @throws InvalidArgument on a wrong size or a task with angle features.
+/// The exported network's input for env's current observation (state unscaled, angles as they
+/// are); out has controller_input_dim(env) entries. Allocates nothing.
+/// @throws InvalidArgument on a wrong size.
 void controller_input(const env::Env& env, Eigen::Ref<Vector> out);
 
-/// Checks that a controller fits env: network.input_size() == env.observation_dim() and
+/// Checks that a controller fits env: network.input_size() == controller_input_dim(env) and
 /// output_size() == env.action_dim(), continuous actions.
 /// @throws InvalidArgument naming `what` (e.g. the file) and both sizes.
 void check_fits(const Network& network, const env::Env& env, std::string_view what);

@@ -20,6 +20,7 @@
 #include "dsrl/eval/optimal.h"
 #include "dsrl/experiment/presets.h"
 #include "dsrl/run/config.h"
+#include "dsrl/task/task.h"
 
 namespace dsrl::experiment {
 
@@ -40,7 +41,8 @@ std::vector<Cell> table_cells(int table, const std::optional<std::string>& obser
 
 /// The cells of Table I's comparison on any task (a built-in name or a task file): every deadline
 /// with every reward, kind "A" if the task has unsafe sets and "R" otherwise, no paper numbers.
-/// `observation` as table_cells; by default ds on rmdp, the other rewards on plain.
+/// `observation` as table_cells; by default ds on train's default observation (run::RunConfig's
+/// obs, rmdp-compact), the other rewards on plain.
 /// @throws InvalidArgument if a list is empty, a deadline is < 1, a reward or observation is
 /// unknown, or the task does not load.
 std::vector<Cell> comparison_cells(const std::string& task, const std::vector<int>& deadlines,
@@ -59,6 +61,9 @@ struct ReproduceOptions {
   std::uint64_t eval_seed = 20240;   ///< the test states (the same for every run and for P*)
   std::optional<std::string> observation;
   std::optional<std::int64_t> steps;  ///< overrides the budget's steps (all tasks)
+  /// P*'s states (the first of the runs' test states); default: the budget's eval points, capped
+  /// by its optimal_points_linear / optimal_points_nonlinear for the task's plant.
+  std::optional<int> optimal_points;
   std::vector<int> deadlines;  ///< a subset of the table's 15, 20, 30; empty: all three
   std::vector<std::string> rewards;  ///< a subset of ds, stl, distance; empty: all three
   std::optional<std::string> stl_variant;  ///< the stl cells' variant (default: prefix)
@@ -66,6 +71,14 @@ struct ReproduceOptions {
   bool progress = false;  ///< one line on stderr per finished job
   bool plan_only = false;  ///< write OUT/manifest.jsonl and stop
 };
+
+/// The number of states P* is bracketed on for `task` (ReproduceOptions::optimal_points).
+int optimal_points(const ReproduceOptions& o, const task::Task& task);
+
+/// One line saying what the reproduction or comparison uses: each reward's observation (and train's
+/// default), the runs' evaluation states and P*'s, with the cap that chose them.
+/// @throws InvalidArgument if a task does not load.
+std::string describe_setup(const ReproduceOptions& o);
 
 struct RunRow {
   Cell cell;

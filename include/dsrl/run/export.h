@@ -4,12 +4,17 @@
 // observation's scaling folded into the first layer) in one of the formats of controller/onnx.h and
 // controller/formats.h, and beside it what a closed-loop verifier needs besides the network:
 //
-//   STEM.system.json   POLAR's system file (controller::polar_system_json)
-//   STEM.spec.json     POLAR's specification file (controller::polar_specification_json)
-//   STEM.problem.txt   the whole verification problem as text (controller::verification_problem_text)
+//   STEM.system.json    POLAR's system file, naming the network (controller::polar_system_json)
+//   STEM.spec.json      POLAR's specification file (controller::polar_specification_json)
+//   STEM.settings.json  POLAR's settings file, the defaults of controller::PolarSettings
+//   STEM.polar.txt      the network in POLAR's format, for formats other than polar (the system
+//                       file names it; a polar export names itself)
+//   STEM.problem.txt    the whole verification problem as text (controller::verification_problem_text)
 //
-// where STEM is the output file without its extension. A file the task cannot give (no ODE form
-// for POLAR's system file) is left out with a note.
+// where STEM is the output file without its extension, so that `polar_tool STEM.system.json
+// STEM.spec.json STEM.settings.json`, run in the output's folder, reads them as written. A file the
+// task cannot give (no ODE form for POLAR's system file, no POLAR network for a policy with angle
+// inputs) is left out with a note, as are the unsafe sets POLAR's safe set cannot hold.
 
 #include <string>
 #include <string_view>

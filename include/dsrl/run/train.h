@@ -47,6 +47,9 @@ struct TrainSummary {
   std::vector<agent::Metric> metrics;  ///< the learner's metrics of the last row
   /// DGPQ: its guarantee's assumptions as far as they can be checked (agent/dgpq_theorem.h).
   std::vector<std::string> assumptions;
+  /// One line each for the user: export formats the policy cannot go to
+  /// (controller::export_limitation).
+  std::vector<std::string> notes;
 };
 
 /// The learner `config` names on `env` (config resolved; SAC's buffer sized for the budget).
