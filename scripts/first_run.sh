@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # dsrl's main job on a built-in task, as a first look after set-up: train a deadline-safe controller
-# for the DC motor at T = 20 (deadline-safe reward on the R-MDP, the quick budget's settings),
-# evaluate it on 1000 initial states with a 95 % interval, bracket the best achievable rate P* on
-# the same states, and plot the training curve. Takes about a minute on one core.
+# for the DC motor at T = 20 with `dsrl train`'s defaults (deadline-safe reward on the compact
+# R-MDP observation, 64-64 SAC, 150k steps), evaluate it on 1000 initial states with a 95 %
+# interval, bracket the best achievable rate P* on the same states, and plot the training curve.
+# Takes about a minute on one core.
 # Usage: scripts/first_run.sh [OUT]   (default runs/first-run)
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -11,8 +12,7 @@ dsrl=build/dsrl
 rm -rf "$out"
 mkdir -p "$out"
 echo "first run: training a DC motor controller at T = 20 in $out/run"
-"$dsrl" train --task dcmotor --deadline 20 --reward ds --obs rmdp --preset quick --seed 0 \
-  --out "$out/run" --json > "$out/train.json"
+"$dsrl" train --task dcmotor --deadline 20 --seed 0 --out "$out/run" --json > "$out/train.json"
 "$dsrl" eval --run "$out/run" --points 1000 --seed 20240 --json > "$out/eval.json"
 "$dsrl" optimal --task dcmotor --deadline 20 --points 1000 --seed 20240 --json > "$out/optimal.json"
 "$dsrl" plot "$out/run" --out "$out" --json > /dev/null

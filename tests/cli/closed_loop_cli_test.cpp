@@ -43,8 +43,11 @@ TEST(ClosedLoopCli, ExportedOnnxEvaluatesToTheRunsOwnRate) {
   const CommandResult ex = run_dsrl("export --run " + run + " --format onnx --out " + dir + "/p.onnx --json");
   ASSERT_EQ(ex.exit_code, 0) << ex.err;
   const auto files = nlohmann::json::parse(ex.out).at("files");
-  ASSERT_EQ(files.size(), 4u);
+  // p.onnx, POLAR's p.polar.txt (named by the system file), p.system.json, p.spec.json,
+  // p.settings.json, p.problem.txt.
+  ASSERT_EQ(files.size(), 6u);
   for (const auto& f : files) EXPECT_TRUE(fs::exists(f.get<std::string>())) << f;
+  EXPECT_EQ(nlohmann::json::parse(read_file(dir + "/p.system.json")).at("neural_network"), "p.polar.txt");
 
   const CommandResult own = run_dsrl("eval --run " + run + " --points 200 --seed 3 --json");
   ASSERT_EQ(own.exit_code, 0) << own.err;
@@ -66,6 +69,40 @@ TEST(ClosedLoopCli, ExportedOnnxEvaluatesToTheRunsOwnRate) {
     EXPECT_EQ(r.exit_code, 0) << format << ": " << r.err;
   }
   EXPECT_TRUE(fs::exists(dir + "/motor.h"));
+}
+
+TEST(ClosedLoopCli, AngleTaskNotesAtTrainTimeAndExportsToOnnxAndC) {
+  const std::string dir = make_temp_dir();
+  const CommandResult train = run_dsrl("train --task pendulum --deadline 30 --reward ds --obs plain --hidden 16 "
+                                       "--batch 32 --steps 300 --eval-every 300 --eval-points 2 --out " +
+                                       dir + "/run");
+  ASSERT_EQ(train.exit_code, 0) << train.err;
+  EXPECT_NE(train.err.find("dsrl: note: task 'pendulum' observes x1 as (cos, sin): its policy exports to "
+                           "onnx and c, not to polar or verisig"),
+            std::string::npos)
+      << train.err;
+  for (const char* format : {"onnx", "c"}) {
+    const CommandResult r = run_dsrl("export --run " + dir + "/run --format " + format + " --out " + dir +
+                                     "/pendulum." + format + " --json");
+    ASSERT_EQ(r.exit_code, 0) << format << ": " << r.err;
+    EXPECT_EQ(nlohmann::json::parse(r.out).at("inputs"), nlohmann::json::parse(R"(["x1", "x2"])"));
+  }
+  // POLAR's network cannot be written, so neither is the system file naming it (pendulum has no
+  // ODE form besides); the refusal of the format itself is one line.
+  const CommandResult polar = run_dsrl("export --run " + dir + "/run --format polar --out " + dir + "/p.txt");
+  EXPECT_NE(polar.exit_code, 0);
+  EXPECT_TRUE(one_line(polar.err)) << polar.err;
+  EXPECT_NE(polar.err.find("POLAR export: the network takes the cos and sin of inputs [0]"), std::string::npos)
+      << polar.err;
+  // The ONNX file in dsrl's closed loop gives the run's own rate.
+  const CommandResult own = run_dsrl("eval --run " + dir + "/run --points 50 --seed 4 --json");
+  const CommandResult theirs = run_dsrl("eval --controller " + dir + "/pendulum.onnx --task " + dir +
+                                        "/run/task.toml --points 50 --seed 4 --json");
+  ASSERT_EQ(own.exit_code, 0) << own.err;
+  ASSERT_EQ(theirs.exit_code, 0) << theirs.err;
+  EXPECT_EQ(nlohmann::json::parse(theirs.out).at("ds_rate"), nlohmann::json::parse(own.out).at("ds_rate"));
+  EXPECT_NEAR(nlohmann::json::parse(theirs.out).at("mean_return").get<double>(),
+              nlohmann::json::parse(own.out).at("mean_return").get<double>(), 1e-3);
 }
 
 TEST(ClosedLoopCli, AttitudeRunExportsInEveryFormat) {

@@ -6,7 +6,9 @@
 #include <gtest/gtest.h>
 #include <onnx/onnx_pb.h>
 
+#include <cstdlib>
 #include <functional>
+#include <nlohmann/json.hpp>
 
 #include "dsrl/controller/formats.h"
 #include "dsrl/controller/network_policy.h"
@@ -169,6 +171,49 @@ INSTANTIATE_TEST_SUITE_P(Tasks, AngleExport,
                                            AngleCase{"wheel_plain", wheel, ObservationKind::plain},
                                            AngleCase{"wheel_time", wheel, ObservationKind::time}),
                          [](const ::testing::TestParamInfo<AngleCase>& info) { return std::string(info.param.name); });
+
+// A second, independent reader: Microsoft's ONNX Runtime for Node (npm's onnxruntime-node, see
+// docs/EXPORT.md). It runs when DSRL_ONNXRUNTIME_NODE_PATH names the node_modules folder it is
+// installed in, and is skipped otherwise.
+constexpr const char* kOrtScript = R"JS(
+const ort = require('onnxruntime-node');
+const fs = require('fs');
+(async () => {
+  const rows = JSON.parse(fs.readFileSync(process.argv[3]));
+  const session = await ort.InferenceSession.create(process.argv[2]);
+  const obs = new ort.Tensor('float32', Float32Array.from(rows.flat()), [rows.length, rows[0].length]);
+  const out = await session.run({obs});
+  fs.writeFileSync(process.argv[4], JSON.stringify(Array.from(out.action.data)));
+})().catch((e) => { console.error(e.message); process.exit(1); });
+)JS";
+
+TEST_P(AngleExport, OnnxRuntimeGivesTheClosedLoopsActions) {
+  const char* modules = std::getenv("DSRL_ONNXRUNTIME_NODE_PATH");
+  if (modules == nullptr) GTEST_SKIP() << "DSRL_ONNXRUNTIME_NODE_PATH (onnxruntime-node's node_modules) is not set";
+  const env::Env env = make_env(GetParam().task(), GetParam().observation);
+  const nn::Mlp<float> actor = testing::random_actor(env.observation_dim(), env.action_dim(), {32, 32}, 8);
+  const ExportedPolicy policy = export_sac_policy(actor, env);
+  const Closed loop = closed_loop(env, actor, 2);
+  TempDir dir;
+  write_onnx(policy, dir.file("policy.onnx"), OnnxOptions{0});
+  nlohmann::json rows = nlohmann::json::array();
+  for (const Vector& x : loop.inputs) rows.push_back(std::vector<double>(x.data(), x.data() + x.size()));
+  testing::write_text(dir.file("rows.json"), rows.dump());
+  testing::write_text(dir.file("run.js"), kOrtScript);
+  const std::string command = "NODE_PATH='" + std::string(modules) + "' node '" + dir.file("run.js") + "' '" +
+                              dir.file("policy.onnx") + "' '" + dir.file("rows.json") + "' '" + dir.file("out.json") + "'";
+  ASSERT_EQ(testing::run(command, dir.file("node.log")), 0) << testing::read_text(dir.file("node.log"));
+  const nlohmann::json actions = nlohmann::json::parse(testing::read_text(dir.file("out.json")));
+  ASSERT_EQ(actions.size(), loop.actions.size() * static_cast<std::size_t>(env.action_dim()));
+  double w = 0.0;
+  for (std::size_t k = 0; k < loop.actions.size(); ++k) {
+    for (int i = 0; i < env.action_dim(); ++i) {
+      w = std::max(w, std::abs(actions[k * env.action_dim() + i].get<double>() - loop.actions[k][i]));
+    }
+  }
+  // float32 inputs and arithmetic in the runtime.
+  EXPECT_LT(w, 1e-4 * (env.action_high() - env.action_low()).maxCoeff());
+}
 
 TEST(AngleExportRefusals, AffineInputFormatsRefuseInOneLine) {
   const env::Env env = make_env(task::builtin_task("pendulum"), ObservationKind::plain);

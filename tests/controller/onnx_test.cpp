@@ -102,7 +102,8 @@ TEST(OnnxExport, PythonOnnxCheckerAcceptsEveryExportedFile) {
   std::vector<std::string> files;
   for (const auto& [task, observation] : {std::pair{"dcmotor", ObservationKind::plain},
                                          std::pair{"dcmotor", ObservationKind::rmdp},
-                                         std::pair{"attitude", ObservationKind::rmdp_compact}}) {
+                                         std::pair{"attitude", ObservationKind::rmdp_compact},
+                                         std::pair{"pendulum", ObservationKind::plain}}) {  // angle features
     const Exported e = exported(task, observation);
     for (int batch : {1, 16, 0}) {
       files.push_back(dir.file(fmt::format("{}_{}_{}.onnx", task, env::to_string(observation), batch)));
