@@ -236,6 +236,41 @@ TEST(AngleExportRefusals, AffineInputFormatsRefuseInOneLine) {
   EXPECT_FALSE(export_limitation(task::builtin_task("dcmotor")).has_value());
 }
 
+TEST(AngleExportRefusals, ReaderNamesTheNodeOfABrokenAnglePrelude) {
+  const env::Env env = make_env(task::builtin_task("pendulum"), ObservationKind::plain);
+  const ExportedPolicy policy =
+      export_sac_policy(testing::random_actor(env.observation_dim(), env.action_dim(), {8}, 1), env);
+  onnx::ModelProto exported;
+  ASSERT_TRUE(exported.ParseFromString(to_onnx(policy.network, metadata_properties(policy.metadata))));
+  struct Edit {
+    std::function<void(onnx::ModelProto&)> apply;
+    std::string message;
+  };
+  const Edit edits[] = {
+      {[](onnx::ModelProto& m) { m.mutable_graph()->mutable_node(0)->mutable_attribute(0)->set_i(0); },
+       "node 'angles_gather' (Gather): axis 0 is not the input's last"},
+      {[](onnx::ModelProto& m) { m.mutable_graph()->mutable_initializer(0)->set_int64_data(0, 2); },
+       "node 'angles_gather' (Gather): its indices [2] are not increasing columns 0..1"},
+      {[](onnx::ModelProto& m) { m.mutable_graph()->mutable_node(3)->set_input(2, "angles_cos"); },
+       "node 'angles_gather' (Gather): no Cos, Sin and Concat(input, cos, sin) follow it"},
+  };
+  for (const Edit& e : edits) {
+    SCOPED_TRACE(e.message);
+    onnx::ModelProto model = exported;
+    e.apply(model);
+    std::string bytes;
+    ASSERT_TRUE(model.SerializeToString(&bytes));
+    try {
+      parse_onnx(bytes, "x.onnx");
+      ADD_FAILURE() << "no error";
+    } catch (const ParseError& error) {
+      const std::string message = error.what();
+      EXPECT_EQ(message.find('\n'), std::string::npos) << message;
+      EXPECT_EQ(message.rfind("x.onnx: " + e.message, 0), 0u) << message;
+    }
+  }
+}
+
 TEST(AngleExportRefusals, NetworkChecksItsAngleInputs) {
   const Layer first{Matrix::Ones(2, 5), Vector::Zero(2), Activation::relu};  // 3 inputs, 1 angle
   EXPECT_EQ(Network({first}, {}, {}, {2}).input_size(), 3);

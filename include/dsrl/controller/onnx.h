@@ -2,15 +2,18 @@
 // ONNX controllers, written and read with Debian's libonnx (the onnx-ml protobuf messages).
 //
 // Written: opset 13, IR version 7; one input "obs" [rows, n] float, one output "action"
-// [rows, m]; per layer a Gemm (transB = 1, W stored out x in) and its activation (Relu, Tanh,
-// Sigmoid, or none), then Mul and Add for the output map when there is one. Metadata goes into
-// metadata_props.
+// [rows, m]; for a network with angle inputs first Gather (the angle columns), Cos, Sin and Concat
+// of [obs, cos, sin]; per layer a Gemm (transB = 1, W stored out x in) and its activation (Relu,
+// Tanh, Sigmoid, or none), then Mul and Add for the output map when there is one. Metadata goes
+// into metadata_props.
 //
 // Read: any feed-forward chain from the graph's one non-constant input to its one output, made of
 // Gemm (transA = 0, transB 0 or 1, alpha, beta, C a scalar or a vector), MatMul (by a constant on
 // the right), Add and Mul by a constant scalar or vector, Relu, Tanh, Sigmoid, Identity, Flatten
-// (axis 1); constants are initializers or Constant nodes, float or double. The result is
-// evaluated by Network, not by an ONNX runtime.
+// (axis 1), optionally after those angle features (a Gather of increasing input columns along
+// the last axis, Cos and Sin of it, Concat of the input, the cosines and the sines: Network's angle
+// inputs); constants are initializers or Constant nodes, float or double (int64 for the Gather's
+// indices). The result is evaluated by Network, not by an ONNX runtime.
 
 #include <string>
 #include <string_view>

@@ -7,7 +7,9 @@
 //             r_1/R_reach .. r_T/R_reach (rmdp), reached flag (rmdp, rmdp-compact)]
 //   output = the action in the task's box: low + (tanh(mean) + 1)/2 (high - low).
 //
-// On `plain` observations it is a pure state-feedback controller u = pi(x).
+// On `plain` observations it is a pure state-feedback controller u = pi(x). A state the task
+// observes as an angle (cos x_i, sin x_i) is an input x_i like the others: the network computes
+// its cos and sin before the first layer (Network's angle inputs).
 
 #include <optional>
 #include <string>
