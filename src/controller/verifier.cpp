@@ -5,9 +5,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <nlohmann/json.hpp>
 #include <optional>
-#include <cstdlib>
 #include <sstream>
 
 #include "dsrl/core/error.h"
