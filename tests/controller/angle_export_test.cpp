@@ -139,8 +139,9 @@ TEST_P(AngleExport, OnnxAndCGiveTheClosedLoopsActions) {
       c_worst = std::max(c_worst, std::abs(c_actions[k * env.action_dim() + i] - loop.actions[k][i]));
     }
   }
-  // float inputs, float arithmetic and cosf/sinf against dsrl's double: about 1e-6 of the box.
-  EXPECT_LT(c_worst, 1e-4 * (env.action_high() - env.action_low()).maxCoeff());
+  // float inputs, float arithmetic and cosf/sinf against dsrl's double.
+  RecordProperty("worst_c_action_difference", fmt::format("{:.3g}", c_worst));
+  EXPECT_LT(c_worst, 1e-5 * (env.action_high() - env.action_low()).maxCoeff());
 }
 
 TEST_P(AngleExport, ClosedLoopWithTheNetworkActsAsThePolicy) {
@@ -212,7 +213,8 @@ TEST_P(AngleExport, OnnxRuntimeGivesTheClosedLoopsActions) {
     }
   }
   // float32 inputs and arithmetic in the runtime.
-  EXPECT_LT(w, 1e-4 * (env.action_high() - env.action_low()).maxCoeff());
+  RecordProperty("worst_action_difference", fmt::format("{:.3g}", w));
+  EXPECT_LT(w, 1e-5 * (env.action_high() - env.action_low()).maxCoeff());
 }
 
 TEST(AngleExportRefusals, AffineInputFormatsRefuseInOneLine) {
