@@ -103,8 +103,8 @@ void add_compare(CLI::App& app) {
                   "Observation for every reward (default: train's, rmdp-compact, for ds; plain for "
                   "the others)");
   cmd->add_option("--optimal-points", c->optimal_points,
-                  "States P* is bracketed on (default: the runs' evaluation states, 1000 under "
-                  "quick, capped at the budget's 300 for nonlinear plants); printed first")
+                  "States P* is bracketed on (default: the runs' evaluation states, capped by the "
+                  "budget for nonlinear plants: 300 of 1000 under quick); printed first")
       ->check(CLI::PositiveNumber);
   cmd->add_option("--steps", c->steps, "Training steps per run (overrides the budget)")
       ->check(CLI::PositiveNumber);

@@ -6,6 +6,7 @@
 
 #include "dsrl/core/error.h"
 #include "dsrl/experiment/plot.h"
+#include "dsrl/task/registry.h"
 
 namespace dsrl::experiment {
 namespace {
@@ -56,6 +57,28 @@ TEST(TableCells, PaperLayoutAndObservations) {
   for (const Cell& c : t2) EXPECT_EQ(c.observation, "rmdp-compact");
   EXPECT_THROW(table_cells(3), InvalidArgument);
   EXPECT_THROW(table_cells(1, std::string("pixels")), InvalidArgument);
+}
+
+TEST(Comparison, UsesTrainsObservationAndSaysWhatItUses) {
+  // ds on `dsrl train`'s default observation, the baselines on plain.
+  for (const Cell& c : comparison_cells("attitude", {20}, {"ds", "stl", "distance"})) {
+    EXPECT_EQ(c.observation, c.reward == "ds" ? "rmdp-compact" : "plain") << c.reward;
+  }
+  ReproduceOptions o;
+  o.table = 0;
+  o.budget = budget_by_name("quick");
+  // P* on the runs' 1000 states for a linear plant, the quick budget's 300 for an ODE plant,
+  // or what --optimal-points says.
+  EXPECT_EQ(optimal_points(o, task::builtin_task("dcmotor")), 1000);
+  EXPECT_EQ(optimal_points(o, task::builtin_task("attitude")), 300);
+  o.cells = comparison_cells("attitude", {20}, {"ds", "distance"});
+  EXPECT_EQ(describe_setup(o),
+            "ds on rmdp-compact, distance on plain; train's default observation is rmdp-compact; each "
+            "run evaluated on 1000 states (seed 20240); P* bracketed on the first 300 of them (the "
+            "quick budget's cap for this plant)");
+  o.optimal_points = 1000;
+  EXPECT_EQ(optimal_points(o, task::builtin_task("attitude")), 1000);
+  EXPECT_NE(describe_setup(o).find("P* bracketed on 1000 states"), std::string::npos) << describe_setup(o);
 }
 
 TEST(Budgets, KnownNamesOnly) {
