@@ -34,11 +34,8 @@ class Env(_Base):
                  observation_scale=None, **reward_params):
         _check_name("reward", reward)
         _check_name("obs", obs)
-        if hasattr(observation_scale, "observation_scale"):
-            observation_scale = observation_scale.observation_scale
-        if observation_scale is not None:
-            observation_scale = tuple(observation_scale)
-        self._core = _dsrl.EnvCore(task, reward, obs, deadline, reward_params, observation_scale)
+        self._core = _dsrl.EnvCore(task, reward, obs, deadline, reward_params,
+                                   _scale_of(observation_scale))
         self.observation_space = spaces.observation_space(self._core.observation_dim)
         self.action_space = spaces.action_space(self._core)
 
@@ -98,6 +95,14 @@ def make_env(task, reward="ds", obs="rmdp-compact", deadline=None, *, observatio
     fail_reward, unsafe_weight, unsafe_margin."""
     return Env(task, reward=reward, obs=obs, deadline=deadline,
                observation_scale=observation_scale, **reward_params)
+
+
+def _scale_of(observation_scale):
+    """observation_scale as EnvCore takes it: None or a (low, high) tuple (a run's dsrl.Policy
+    gives its own)."""
+    if hasattr(observation_scale, "observation_scale"):
+        observation_scale = observation_scale.observation_scale
+    return None if observation_scale is None else tuple(observation_scale)
 
 
 def _check_name(what, value):

@@ -4,7 +4,7 @@
 import random
 
 from . import _dsrl, spaces
-from ._env import _check_name
+from ._env import _check_name, _scale_of
 
 try:
     from stable_baselines3.common.vec_env import VecEnv as _Base
@@ -35,11 +35,12 @@ class VecEnv(_Base):
     .reset(seed=S + i). Without a seed the generators start from fresh entropy.
     """
 
-    def __init__(self, task, n, reward="ds", obs="rmdp-compact", deadline=None, seed=None,
-                 **reward_params):
+    def __init__(self, task, n, reward="ds", obs="rmdp-compact", deadline=None, seed=None, *,
+                 observation_scale=None, **reward_params):
         _check_name("reward", reward)
         _check_name("obs", obs)
-        self._core = _dsrl.VecEnvCore(task, n, reward, obs, deadline, reward_params)
+        self._core = _dsrl.VecEnvCore(task, n, reward, obs, deadline, reward_params,
+                                      _scale_of(observation_scale))
         observation_space = spaces.observation_space(self._core.observation_dim)
         action_space = spaces.action_space(self._core)
         self.render_mode = None

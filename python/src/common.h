@@ -44,6 +44,11 @@ py::array_t<double> to_numpy(const Vector& v);
 env::EnvConfig to_env_config(const std::string& reward, const std::string& observation,
                              py::handle deadline, py::dict reward_params);
 
+/// `scale` (None or a (low, high) pair, what dsrl.Env takes as observation_scale) as the box the
+/// state is scaled by (env::EnvConfig::observation_scale) on a task of `state_dim` states.
+/// @throws InvalidArgument if it is neither, or the bounds do not make a box of that dimension.
+std::optional<Box> to_observation_scale(py::handle scale, Eigen::Index state_dim);
+
 /// An optional int >= 1 from None or an int.
 std::optional<int> to_deadline(py::handle object);
 

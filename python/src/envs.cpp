@@ -148,15 +148,7 @@ void bind_envs(py::module_& m) {
                        py::handle deadline, py::dict reward_params, py::handle scale) {
              env::EnvConfig config = to_env_config(reward, obs, deadline, reward_params);
              task::Task t = to_task(task);
-             if (!scale.is_none()) {
-               require(py::isinstance<py::tuple>(scale) && py::len(scale) == 2,
-                       "observation_scale must be a dsrl.Policy or a (low, high) pair");
-               const py::tuple bounds = scale.cast<py::tuple>();
-               const Eigen::Index n = t.state_dim();
-               config.observation_scale =
-                   Box(to_vector(bounds[0], "observation_scale: low", n),
-                       to_vector(bounds[1], "observation_scale: high", n), "observation_scale");
-             }
+             config.observation_scale = to_observation_scale(scale, t.state_dim());
              return std::make_unique<EnvCore>(std::move(t), config);
            }),
            py::arg("task"), py::arg("reward"), py::arg("obs"), py::arg("deadline"),

@@ -165,4 +165,13 @@ env::EnvConfig to_env_config(const std::string& reward, const std::string& obser
   return config;
 }
 
+std::optional<Box> to_observation_scale(py::handle scale, Eigen::Index state_dim) {
+  if (scale.is_none()) return std::nullopt;
+  require(py::isinstance<py::tuple>(scale) && py::len(scale) == 2,
+          "observation_scale must be a dsrl.Policy or a (low, high) pair");
+  const py::tuple bounds = scale.cast<py::tuple>();
+  return Box(to_vector(bounds[0], "observation_scale: low", state_dim),
+             to_vector(bounds[1], "observation_scale: high", state_dim), "observation_scale");
+}
+
 }  // namespace dsrl::python

@@ -447,12 +447,14 @@ void bind_vec_env(py::module_& m) {
 
   py::class_<VecEnvCore>(m, "VecEnvCore", "n environments stepped together (use dsrl.VecEnv).")
       .def(py::init([](py::handle task, int n, const std::string& reward, const std::string& obs,
-                       py::handle deadline, py::dict reward_params) {
-             return std::make_unique<VecEnvCore>(
-                 to_task(task), to_env_config(reward, obs, deadline, reward_params), n);
+                       py::handle deadline, py::dict reward_params, py::handle scale) {
+             env::EnvConfig config = to_env_config(reward, obs, deadline, reward_params);
+             task::Task t = to_task(task);
+             config.observation_scale = to_observation_scale(scale, t.state_dim());
+             return std::make_unique<VecEnvCore>(std::move(t), config, n);
            }),
            py::arg("task"), py::arg("n"), py::arg("reward"), py::arg("obs"), py::arg("deadline"),
-           py::arg("reward_params"))
+           py::arg("reward_params"), py::arg("observation_scale") = py::none())
       .def("reset", &VecEnvCore::reset, py::arg("seeds"))
       .def("step", &VecEnvCore::step, py::arg("actions"))
       .def("sample_actions", &VecEnvCore::sample_actions)

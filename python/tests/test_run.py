@@ -174,3 +174,20 @@ def test_a_runs_policy_keeps_its_input_map_on_another_task(cli_json, scratch):
     mine = dsrl.evaluate(moved, narrowed, points=20, seed=1)
     cli = cli_json("eval", "--run", out, "--task", narrowed, "--points", 20, "--seed", 1)
     same_scores(mine, cli)
+
+
+def test_a_vec_env_observes_with_a_given_input_map():
+    low, high = np.array([0.0, -2.0, -20.0]), np.array([np.pi, 2.0, 20.0])
+    scaled = dsrl.VecEnv("dcmotor", 2, obs="plain", observation_scale=(low, high))
+    default = dsrl.VecEnv("dcmotor", 2, obs="plain")
+    a, _ = scaled.reset(seed=5)
+    b, _ = default.reset(seed=5)
+    box = dsrl.Task("dcmotor").observation_box
+    c0, h0 = (box.high + box.low) / 2, (box.high - box.low) / 2
+    states = c0 + h0 * b
+    assert np.allclose(a, (states - (high + low) / 2) / ((high - low) / 2))
+    one = dsrl.Env("dcmotor", obs="plain", observation_scale=(low, high))
+    first, _ = one.reset(options={"state": [np.pi / 2, 1.0, 10.0]})
+    assert np.allclose(first, [0.0, 0.5, 0.5])
+    with pytest.raises(ValueError, match="observation_scale"):
+        dsrl.Env("dcmotor", observation_scale=([0.0], [1.0]))

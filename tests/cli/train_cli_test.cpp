@@ -129,7 +129,7 @@ TEST(CliTrain, ASecondTrainIntoTheSameDirectoryIsRefusedWithTheFirstOnesPid) {
   const std::string dir = make_temp_dir();
   const std::string run = dir + "/R";
   const std::string train =
-      "train --task dcmotor --hidden 16,16 --batch 32 --steps 1000000 --eval-every 100000 "
+      "train --task dcmotor --hidden 16,16 --batch 32 --steps 300000 --eval-every 100000 "
       "--eval-points 2 --out " + run;
   // The first in the background; the second once the first holds the lock (it has written its
   // pid into it). run_dsrl captures only the last command, so each writes to its own files.

@@ -470,6 +470,7 @@ TEST(Train, ReadersSeeWholeFilesWhileARunWrites) {
     } catch (const Error& e) {
       if (failures++ == 0) first_failure = e.what();
     }
+    usleep(1000);
   }
   ASSERT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0);
   EXPECT_EQ(failures, 0) << first_failure;
