@@ -14,6 +14,7 @@
 #include "dsrl/core/error.h"
 #include "dsrl/env/trajectory_csv.h"
 #include "dsrl/eval/optimal.h"
+#include "dsrl/eval/witness.h"
 #include "dsrl/verify/reach.h"
 #include "dsrl/run/evaluate.h"
 #include "dsrl/task/registry.h"
@@ -33,6 +34,7 @@ struct OptimalOptions {
   bool certify_unreachable = false;
   int max_pieces = verify::ReachBudget{}.max_pieces;
   bool json = false;
+  std::string witnesses;
 };
 
 void run_optimal(const OptimalOptions& o) {
@@ -58,6 +60,7 @@ void run_optimal(const OptimalOptions& o) {
   }
   const double seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  if (!o.witnesses.empty()) eval::write_witnesses_csv(o.witnesses, task, r);
   if (o.json) {
     nlohmann::json j = eval::to_json(r);
     j["certified_by_tube"] = by_tube ? nlohmann::json(*by_tube) : nlohmann::json(nullptr);
@@ -107,6 +110,8 @@ void add_optimal(CLI::App& app) {
                   "With --certify-unreachable: tube pieces followed per state")
       ->capture_default_str()
       ->check(CLI::PositiveNumber);
+  cmd->add_option("--witnesses", options->witnesses,
+                  "Write every witness as a trajectory CSV (dsrl plot --trajectories draws it)");
   cmd->add_flag("--json", options->json, "Print one JSON object");
   cmd->callback([options]() { run_optimal(*options); });
 }

@@ -35,6 +35,8 @@ nlohmann::json summary_json(const run::TrainSummary& s, const std::string& out) 
                       {"final_eval_return", s.final_eval_return},
                       {"peak_ds_rate", s.peak_ds_rate},
                       {"peak_at", s.peak_at},
+                      {"guide_points", s.guide_points},
+                      {"guide_s", s.guide_s},
                       {"out", out}};
   for (const auto& [name, value] : s.metrics) j[name] = value;
   if (!s.assumptions.empty()) j["assumptions"] = s.assumptions;
@@ -69,6 +71,9 @@ void run_train(const TrainFlags& flags, const RunConfigOptions& options) {
              "{}\n",
              s.steps, s.episodes, s.wall_s, s.steps_per_s, s.train_steps_per_s, s.final_ds_rate,
              s.peak_ds_rate, s.peak_at, s.unit, s.final_eval_return, flags.out);
+  if (s.guide_points > 0)
+    fmt::print("of the wall time, {:.2f} s searched the witnesses on {} states\n", s.guide_s,
+               s.guide_points);
   if (!s.assumptions.empty()) fmt::print("DGPQ's guarantee, assumption by assumption:\n");
   for (const std::string& line : s.assumptions) fmt::print("  {}\n", line);
 }

@@ -30,6 +30,10 @@ void SacConfig::validate() const {
   require(!target_entropy || std::isfinite(*target_entropy),
           "sac: target-entropy must be finite");
   require(threads == 1 || threads == 2, "sac: threads must be 1 or 2, got {}", threads);
+  require(demo_share >= 0 && demo_share < 1, "sac: demo-share must be in [0, 1), got {}",
+          demo_share);
+  require(bc_weight >= 0 && std::isfinite(bc_weight), "sac: bc-weight must be >= 0, got {}",
+          bc_weight);
 }
 
 ReplayBuffer::ReplayBuffer(int obs_dim, int act_dim, std::int64_t capacity) : capacity_(capacity) {
@@ -171,6 +175,7 @@ SacAgent::SacAgent(int obs_dim, int act_dim, const SacConfig& config, Rng& rng)
   done_.setZero(b);
   target_.setZero(b);
   d_log_prob_.setZero(b);
+  q_demo_.setZero(b);
   actor_grad_.assign(actor_.num_params(), 0.0f);
   q_grad_[0].assign(q1_.num_params(), 0.0f);
   q_grad_[1].assign(q2_.num_params(), 0.0f);
@@ -223,20 +228,29 @@ void SacAgent::fill_normal(Rng& rng, Matrix& out) {
   flat.tail(n - half) = radius_.head(n - half) * u2.head(n - half).sin();
 }
 
-void SacAgent::gather(const ReplayBuffer& buffer, Rng& rng) {
+// Columns [0, demo_columns) from the demonstrations, the rest from the replay buffer.
+void SacAgent::gather(const ReplayBuffer& buffer, const ReplayBuffer* demos, int demo_columns,
+                      Rng& rng) {
   const int b = config_.batch_size;
   const auto size = static_cast<std::uint64_t>(buffer.size());
-  for (int j = 0; j < b; ++j) indices_[j] = static_cast<std::int64_t>(rng.uniform_index(size));
-  const float* obs = buffer.obs().data();
-  const float* act = buffer.actions().data();
-  const float* next = buffer.next_obs().data();
+  if (demo_columns > 0) {
+    const auto demo_size = static_cast<std::uint64_t>(demos->size());
+    for (int j = 0; j < demo_columns; ++j)
+      indices_[j] = static_cast<std::int64_t>(rng.uniform_index(demo_size));
+  }
+  for (int j = demo_columns; j < b; ++j)
+    indices_[j] = static_cast<std::int64_t>(rng.uniform_index(size));
   for (int j = 0; j < b; ++j) {
+    const ReplayBuffer& from = j < demo_columns ? *demos : buffer;
+    const float* obs = from.obs().data();
+    const float* act = from.actions().data();
+    const float* next = from.next_obs().data();
     const std::int64_t i = indices_[j];
     std::copy_n(obs + i * obs_dim_, obs_dim_, obs_.data() + std::int64_t(j) * obs_dim_);
     std::copy_n(act + i * act_dim_, act_dim_, act_.data() + std::int64_t(j) * act_dim_);
     std::copy_n(next + i * obs_dim_, obs_dim_, next_obs_.data() + std::int64_t(j) * obs_dim_);
-    rew_(j) = buffer.rewards()(i);
-    done_(j) = buffer.terminated()(i);
+    rew_(j) = from.rewards()(i);
+    done_(j) = from.terminated()(i);
   }
   fill_normal(rng, noise_);
   fill_normal(rng, next_noise_);
@@ -280,11 +294,19 @@ void SacAgent::critic_pass(int k, bool with_params) {
   }
 }
 
-SacLosses SacAgent::update(const ReplayBuffer& buffer, Rng& rng) {
+SacLosses SacAgent::update(const ReplayBuffer& buffer, Rng& rng,
+                           const ReplayBuffer* demonstrations) {
   require(buffer.size() > 0, "SacAgent::update: the replay buffer is empty");
   require(buffer.obs_dim() == obs_dim_ && buffer.act_dim() == act_dim_,
           "SacAgent::update: buffer dimensions {}/{} differ from the agent's {}/{}",
           buffer.obs_dim(), buffer.act_dim(), obs_dim_, act_dim_);
+  require(demonstrations == nullptr ||
+              (demonstrations->obs_dim() == obs_dim_ && demonstrations->act_dim() == act_dim_),
+          "SacAgent::update: the demonstrations' dimensions differ from the agent's");
+  const int demo_columns =
+      demonstrations != nullptr && demonstrations->size() > 0
+          ? static_cast<int>(std::lround(config_.demo_share * config_.batch_size))
+          : 0;
   const nn::ScopedFlushDenormals flush;
   const int b = config_.batch_size;
   const float inv_b = 1.0f / static_cast<float>(b);
@@ -298,7 +320,7 @@ SacLosses SacAgent::update(const ReplayBuffer& buffer, Rng& rng) {
     }
   };
   SacLosses losses;
-  gather(buffer, rng);
+  gather(buffer, demonstrations, demo_columns, rng);
 
   actor_batch_.input() = obs_;
   nn::forward(actor_, actor_batch_);
@@ -332,6 +354,8 @@ SacLosses SacAgent::update(const ReplayBuffer& buffer, Rng& rng) {
     const double mse2 = (q_batch_[1].output().row(0).transpose() - target_).squaredNorm() * inv_b;
     losses.critic_loss = 0.5 * (mse1 + mse2);
   }
+  for (int j = 0; j < demo_columns; ++j)
+    q_demo_(j) = std::min(q_batch_[0].output()(0, j), q_batch_[1].output()(0, j));
 
   // Actor: min over the updated critics; the gradient flows into the smaller one only.
   both(Phase::actor, false);
@@ -351,6 +375,25 @@ SacLosses SacAgent::update(const ReplayBuffer& buffer, Rng& rng) {
       q_batch_[0].input_grad().bottomRows(act_dim_) + q_batch_[1].input_grad().bottomRows(act_dim_);
   d_log_prob_.setConstant(alpha * inv_b);
   dist_.backward(&d_action_, d_log_prob_, actor_batch_.output_grad());
+  if (demo_columns > 0 && config_.bc_weight > 0) {
+    // d/dmu of bc_weight/b ||tanh(mu) - a_demo||^2 on the columns the Q-filter keeps.
+    const float w = static_cast<float>(config_.bc_weight) * inv_b;
+    double bc = 0.0;
+    int kept = 0;
+    for (int j = 0; j < demo_columns; ++j) {
+      const float q_pi = std::min(q_batch_[0].output()(0, j), q_batch_[1].output()(0, j));
+      if (!(q_demo_(j) > q_pi)) continue;
+      ++kept;
+      for (int i = 0; i < act_dim_; ++i) {
+        const float mean = std::tanh(actor_batch_.output()(i, j));
+        const float gap = mean - act_(i, j);
+        bc += static_cast<double>(w) * gap * gap;
+        actor_batch_.output_grad()(i, j) += 2.0f * w * gap * (1.0f - mean * mean);
+      }
+    }
+    losses.bc_loss = bc;
+    losses.bc_accepted = static_cast<double>(kept) / demo_columns;
+  }
   std::fill(actor_grad_.begin(), actor_grad_.end(), 0.0f);
   nn::backward(actor_, actor_batch_, actor_grad_.data());
   actor_opt_.step(actor_.params(), actor_grad_);

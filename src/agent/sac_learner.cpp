@@ -8,6 +8,7 @@
 
 #include "dsrl/core/error.h"
 #include "dsrl/nn/squashed_gaussian.h"
+#include "sac_guide_internal.h"
 
 namespace dsrl::agent {
 
@@ -96,7 +97,7 @@ void SacActorPolicy::act(const Eigen::Ref<const Matrix>& observations, Eigen::Re
 }
 
 SacLearner::SacLearner(const env::Env& env, const SacConfig& config, std::uint64_t seed,
-                       std::int64_t planned_steps)
+                       std::int64_t planned_steps, SacGuide guide)
     : env_(env),
       config_(config),
       buffer_(env.observation_dim(), env.action_dim(),
@@ -120,8 +121,9 @@ SacLearner::SacLearner(const env::Env& env, const SacConfig& config, std::uint64
   low_ = env_.action_low();
   span_ = env_.action_high() - env_.action_low();
   episode_inputs_.reserve(static_cast<std::size_t>(env_.deadline()) * env_.action_dim());
-  env_.reset(env_rng_);
-  episode_s0_ = env_.state();
+  // After every other stream, so that an unguided run draws what it drew before guides existed.
+  if (guide.enabled) make_guide(std::move(guide), root.split());
+  start_episode();
 }
 
 SacLearner::~SacLearner() = default;
@@ -147,13 +149,15 @@ void SacLearner::step() {
     window_.returns += episode_return_;
     ++window_.episodes;
     episode_return_ = 0.0;
+    if (guide_) end_guided_episode();
     episode_inputs_.clear();
-    env_.reset(env_rng_);
-    episode_s0_ = env_.state();
+    start_episode();
   }
   if (counters_.steps > config_.learning_starts && counters_.steps % config_.train_freq == 0) {
     for (int g = 0; g < config_.gradient_steps; ++g) {
-      const SacLosses l = agent_->update(buffer_, update_rng_);
+      const SacLosses l = agent_->update(buffer_, update_rng_, demonstrations());
+      window_.bc += l.bc_loss;
+      window_.bc_accepted += l.bc_accepted;
       window_.critic += l.critic_loss;
       window_.actor += l.actor_loss;
       window_.ent += l.ent_coef;
@@ -178,6 +182,9 @@ std::vector<Metric> SacLearner::take_metrics() {
                            {"ent_coef", mean_or_nan(window_.ent, window_.updates)},
                            {"ent_coef_loss", mean_or_nan(window_.ent_loss, window_.updates)},
                            {"updates", static_cast<double>(agent_->num_updates())}};
+  if (guide_) {
+    for (Metric& g : guide_metrics()) m.push_back(std::move(g));
+  }
   window_ = Window{};
   return m;
 }
@@ -214,6 +221,11 @@ void SacLearner::save(ArchiveWriter& out) const {
     out.put(v);
   out.put(window_.updates);
   out.put(window_.episodes);
+  if (guide_) {
+    out.put(window_.bc);
+    out.put(window_.bc_accepted);
+    save_guide(out);
+  }
 }
 
 void SacLearner::load(ArchiveReader& in) {
@@ -254,6 +266,11 @@ void SacLearner::load(ArchiveReader& in) {
     *v = in.get<double>("metrics window");
   window_.updates = in.get<std::int64_t>("metrics window");
   window_.episodes = in.get<std::int64_t>("metrics window");
+  if (guide_) {
+    window_.bc = in.get<double>("metrics window");
+    window_.bc_accepted = in.get<double>("metrics window");
+    load_guide(in);
+  }
   // Rebuild the episode in flight by replaying its inputs (the plant is deterministic).
   env_.reset(episode_s0_);
   const int act_dim = env_.action_dim();

@@ -26,15 +26,7 @@ using detail::descend;
 using detail::LinearRelaxation;
 using detail::Shooter;
 using detail::StartOutcome;
-
-void check_budget(const SearchBudget& budget) {
-  require(budget.max_iterations >= 1,
-          fmt::format("search budget: max_iterations must be >= 1 (got {})", budget.max_iterations));
-  require(budget.max_starts >= 1,
-          fmt::format("search budget: max_starts must be >= 1 (got {})", budget.max_starts));
-  require(budget.max_seconds > 0.0,
-          fmt::format("search budget: max_seconds must be > 0 (got {})", budget.max_seconds));
-}
+using detail::check_budget;
 
 void check_task(const task::Task& task) {
   require(!task.actions().is_discrete(),
@@ -150,28 +142,48 @@ PointResult bracket_point(const task::Task& task, int deadline, const Vector& s0
   require(deadline >= 1, "optimal: deadline must be >= 1 (got {})", deadline);
   require(s0.size() == task.state_dim() && s0.allFinite(),
           fmt::format("optimal: initial state must have {} finite entries", task.state_dim()));
-  const Clock::time_point stop =
-      std::isfinite(budget.max_seconds)
-          ? Clock::now() + std::chrono::duration_cast<Clock::duration>(
-                               std::chrono::duration<double>(budget.max_seconds))
-          : Clock::time_point::max();
-
+  const Clock::time_point stop = detail::stop_time(budget);
   PointResult result;
   result.initial_state = s0;
   Shooter shooter(task, deadline, s0);
+  const detail::Starts starts = detail::structured_starts(shooter, task, s0, rng, result);
+  if (result.status == PointStatus::unreachable) return result;
+  detail::run_starts(shooter, task, s0, starts, rng, budget, stop, result);
+  return result;
+}
 
-  // Starts: (aimed step k, initial actions). Linear plants get QP seeds aimed at the first steps
-  // the relaxation allows (at each member of a union target); every plant gets the box centre
-  // and then random sequences.
-  std::vector<std::pair<int, Vector>> seeds;
-  int k_first = 1;
-  if (const plant::LinearPlant* linear = shooter.linear()) {
+namespace detail {
+
+void check_budget(const SearchBudget& budget) {
+  require(budget.max_iterations >= 1,
+          fmt::format("search budget: max_iterations must be >= 1 (got {})", budget.max_iterations));
+  require(budget.max_starts >= 1,
+          fmt::format("search budget: max_starts must be >= 1 (got {})", budget.max_starts));
+  require(budget.max_seconds > 0.0,
+          fmt::format("search budget: max_seconds must be > 0 (got {})", budget.max_seconds));
+}
+
+Clock::time_point stop_time(const SearchBudget& budget) {
+  return std::isfinite(budget.max_seconds)
+             ? Clock::now() + std::chrono::duration_cast<Clock::duration>(
+                                  std::chrono::duration<double>(budget.max_seconds))
+             : Clock::time_point::max();
+}
+
+Starts structured_starts(Shooter& shooter, const task::Task& task, const Vector& s0, Rng& rng,
+                         PointResult& result) {
+  // Linear plants get QP seeds aimed at the first steps the relaxation allows (at each member of
+  // a union target); other plants, and episodes that only need to stay safe, greedy rollouts.
+  Starts starts;
+  const int deadline = shooter.deadline();
+  const plant::LinearPlant* linear = shooter.linear();
+  if (linear && !shooter.reached()) {
     const LinearRelaxation relaxation(*linear, task, deadline, s0);
-    k_first = relaxation.first_unrefuted_step(&result.iterations);
+    const int k_first = relaxation.first_unrefuted_step(&result.iterations);
     result.first_relaxed_step = k_first;
     if (k_first == 0) {
       result.status = PointStatus::unreachable;
-      return result;
+      return starts;
     }
     std::vector<int> aims = {k_first, std::min(deadline, k_first + 2), deadline,
                              (k_first + deadline) / 2};
@@ -180,25 +192,34 @@ PointResult bracket_point(const task::Task& task, int deadline, const Vector& s0
           aims.begin() + static_cast<long>(i))
         continue;
       for (int member = 0; member < static_cast<int>(task.target().members().size()); ++member) {
-        seeds.emplace_back(aims[i], shooter.to_z(relaxation.seed(aims[i], member, *linear)));
+        starts.seeds.emplace_back(aims[i], shooter.to_z(relaxation.seed(aims[i], member, *linear)));
       }
     }
-  } else {
-    seeds.emplace_back(deadline, shooter.greedy_seed(1, 0, rng));
-    seeds.emplace_back(std::max(1, (2 * deadline + 2) / 3), shooter.greedy_seed(3, 0, rng));
-    seeds.emplace_back(std::max(1, deadline / 2), shooter.greedy_seed(5, 0, rng));
+    starts.k_random_low = k_first;
+    return starts;
   }
-  const int k_random_low = shooter.linear() ? k_first : std::max(1, deadline / 3);
+  const auto aim = [&](int k) { return shooter.reached() ? shooter.no_aim() : k; };
+  starts.seeds.emplace_back(aim(deadline), shooter.greedy_seed(1, 0, rng));
+  starts.seeds.emplace_back(aim(std::max(1, (2 * deadline + 2) / 3)), shooter.greedy_seed(3, 0, rng));
+  starts.seeds.emplace_back(aim(std::max(1, deadline / 2)), shooter.greedy_seed(5, 0, rng));
+  starts.k_random_low = linear ? 1 : std::max(1, deadline / 3);
+  return starts;
+}
 
+void run_starts(Shooter& shooter, const task::Task& task, const Vector& s0, const Starts& starts,
+                Rng& rng, const SearchBudget& budget, Clock::time_point stop, PointResult& result) {
+  const int deadline = shooter.deadline();
   for (int start = 0; start < budget.max_starts; ++start) {
     if (Clock::now() > stop) break;
     int k = 0;
     Vector z;
-    if (start < static_cast<int>(seeds.size())) {
-      k = seeds[start].first;
-      z = seeds[start].second;
+    if (start < static_cast<int>(starts.seeds.size())) {
+      k = starts.seeds[start].first;
+      z = starts.seeds[start].second;
     } else {
-      k = k_random_low + static_cast<int>(rng.uniform_index(deadline - k_random_low + 1));
+      k = starts.k_random_low +
+          static_cast<int>(rng.uniform_index(deadline - starts.k_random_low + 1));
+      if (shooter.reached()) k = shooter.no_aim();
       if (shooter.linear()) {
         z.resize(shooter.size());
         for (Eigen::Index i = 0; i < z.size(); ++i) z[i] = rng.uniform(-1.0, 1.0);
@@ -214,11 +235,23 @@ PointResult bracket_point(const task::Task& task, int deadline, const Vector& s0
     result.iterations += outcome.iterations;
     if (outcome.success) {
       result.status = PointStatus::witness;
-      return result;
+      return;
     }
   }
-  return result;
 }
+
+bool replay_stays_safe(const task::Task& task, int deadline, const Vector& s0,
+                       const std::vector<Vector>& actions) {
+  env::EnvConfig config;
+  config.reward = reward::RewardKind::ds;
+  config.observation = env::ObservationKind::plain;
+  config.deadline = deadline;
+  env::Env env(task, config);
+  const env::EpisodeSummary summary = env::replay(env, s0, std::span<const Vector>(actions));
+  return !summary.collision_step && !summary.failure_step && summary.steps == deadline;
+}
+
+}  // namespace detail
 
 OptimalResult optimal_bracket(const task::Task& task, const OptimalConfig& config) {
   check_task(task);

@@ -12,6 +12,7 @@
 
 #include "dsrl/core/random.h"
 #include "dsrl/core/sets.h"
+#include "dsrl/eval/optimal.h"
 #include "dsrl/plant/plant.h"
 #include "dsrl/task/task.h"
 
@@ -72,9 +73,14 @@ class LinearRelaxation {
 // target with a margin and every state 1..T keeps a margin from every unsafe set and the limits.
 class Shooter {
  public:
-  Shooter(const task::Task& task, int deadline, const Vector& s0);
+  // `reached`: the episode has reached the target before s0, so the search only keeps it safe
+  // (aim at step no_aim(): no target hinge) and a rollout is deadline-safe without a reach.
+  Shooter(const task::Task& task, int deadline, const Vector& s0, bool reached = false);
 
   int size() const { return T_ * m_; }
+  bool reached() const { return reached_; }
+  // The aimed step that switches the target hinge off.
+  int no_aim() const { return T_ + 1; }
   int deadline() const { return T_; }
   const plant::LinearPlant* linear() const { return linear_; }
 
@@ -123,6 +129,7 @@ class Shooter {
   std::unique_ptr<plant::Plant> plant_;
   const plant::LinearPlant* linear_;
   int T_, n_, m_;
+  bool reached_;
   Vector center_, half_;
   std::vector<Vector> x_, u_;
   std::vector<Matrix> jac_x_, jac_u_;
@@ -137,9 +144,40 @@ struct StartOutcome {
 
 // Projected gradient with Barzilai-Borwein steps and Armijo backtracking from z, aiming at step k.
 // Every accepted iterate's trajectory is tested; the first deadline-safe one that also passes the
-// environment replay ends the search, filling *witness and *reach_step.
+// environment replay (for a reached shooter: a replay that stays safe) ends the search, filling
+// *witness and *reach_step.
 StartOutcome descend(Shooter& shooter, const task::Task& task, const Vector& s0, Vector z, int k,
                      int max_iterations, Clock::time_point deadline_time,
                      std::vector<Vector>* witness, std::optional<int>* reach_step);
+
+// ---- the search's starts (optimal.cpp) --------------------------------------------------------
+
+// @throws InvalidArgument naming the first limit < 1.
+void check_budget(const SearchBudget& budget);
+// When a search with this budget must stop (time_point::max() without a wall-clock limit).
+Clock::time_point stop_time(const SearchBudget& budget);
+
+// Starts as (aimed step, initial z), tried in order, then random ones aimed in [k_random_low, T].
+struct Starts {
+  std::vector<std::pair<int, Vector>> seeds;
+  int k_random_low = 1;
+};
+
+// The structured starts from the shooter's s0. Linear plants (not reached): QP seeds aimed at the
+// first steps the relaxation allows, result.first_relaxed_step set and, if the relaxation
+// certifies every step, result.status = unreachable and no seeds. Otherwise greedy rollouts
+// (reached shooters aim nowhere).
+Starts structured_starts(Shooter& shooter, const task::Task& task, const Vector& s0, Rng& rng,
+                         PointResult& result);
+
+// Runs the starts, then random ones, until a witness (result.status = witness, actions,
+// reach_step) or the budget's end; adds the starts and iterations spent to result.
+void run_starts(Shooter& shooter, const task::Task& task, const Vector& s0, const Starts& starts,
+                Rng& rng, const SearchBudget& budget, Clock::time_point stop, PointResult& result);
+
+// The episode from s0 under `actions` (deadline entries) with env::Env's semantics, already
+// reached: true if no state 1..deadline is unsafe or outside the limits.
+bool replay_stays_safe(const task::Task& task, int deadline, const Vector& s0,
+                       const std::vector<Vector>& actions);
 
 }  // namespace dsrl::eval::detail

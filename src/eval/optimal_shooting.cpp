@@ -68,13 +68,14 @@ double set_scale(const Region& member, const task::Task& task) {
   return scale;
 }
 
-Shooter::Shooter(const task::Task& task, int deadline, const Vector& s0)
+Shooter::Shooter(const task::Task& task, int deadline, const Vector& s0, bool reached)
     : task_(task),
       plant_(task.plant().clone()),
       linear_(dynamic_cast<const plant::LinearPlant*>(plant_.get())),
       T_(deadline),
       n_(task.state_dim()),
       m_(task.actions().dim()),
+      reached_(reached),
       center_(task.actions().bounds().center()),
       half_(task.actions().bounds().half_width()),
       x_(deadline + 1, Vector::Zero(task.state_dim())),
@@ -126,7 +127,7 @@ void Shooter::gradient(int k, Vector& grad) {
 }
 
 bool Shooter::last_rollout_deadline_safe() const {
-  bool reached = false;
+  bool reached = reached_;
   for (int j = 1; j <= T_; ++j) {
     if (!task_.within_limits(x_[j]) || task_.in_unsafe(x_[j])) return false;
     reached = reached || task_.target().contains(x_[j]);
@@ -281,6 +282,12 @@ StartOutcome descend(Shooter& shooter, const task::Task& task, const Vector& s0,
   auto confirmed = [&]() {
     if (!shooter.last_rollout_deadline_safe()) return false;
     const std::vector<Vector> actions = shooter.last_actions();
+    if (shooter.reached()) {
+      if (!replay_stays_safe(task, shooter.deadline(), s0, actions)) return false;
+      *witness = actions;
+      reach_step->reset();
+      return true;
+    }
     const auto reach = replay_deadline_safe(task, shooter.deadline(), s0, actions);
     if (!reach) return false;
     *witness = actions;

@@ -41,6 +41,10 @@ agent::SacConfig sac_settings(const RunConfig& c) {
   s.learn_ent_coef = !c.fixed_ent_coef;
   s.target_entropy = c.target_entropy;
   s.threads = c.threads;
+  if (c.guide == "witnesses") {
+    s.demo_share = c.demo_share;
+    s.bc_weight = c.bc_weight;
+  }
   return s;
 }
 
@@ -262,6 +266,14 @@ void RunConfig::validate() const {
   // The learner's own checks (SAC's threads, batch, ...; DGPQ's observation size) run when it is
   // built; the ones that need nothing but the config run here, so a bad value fails before a task
   // is loaded.
+  require(guide == "none" || guide == "witnesses", "guide must be none or witnesses (got '{}')",
+          guide);
+  require(guide == "none" || agent == "sac", "guide witnesses applies to --agent sac");
+  require(guide_points >= 1, "guide-points must be >= 1 (got {})", guide_points);
+  require(guide_starts >= 1, "guide-starts must be >= 1 (got {})", guide_starts);
+  require(guide_iterations >= 1, "guide-iterations must be >= 1 (got {})", guide_iterations);
+  require(curriculum_share >= 0 && curriculum_share <= 1,
+          "curriculum-share must be in [0, 1] (got {})", curriculum_share);
   if (agent == "sac") sac_settings(*this).validate();
 }
 

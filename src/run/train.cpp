@@ -13,6 +13,7 @@
 #include "dsrl/agent/sac_learner.h"
 #include "dsrl/core/error.h"
 #include "dsrl/eval/evaluate.h"
+#include "dsrl/run/guide.h"
 #include "dsrl/run/progress.h"
 #include "dsrl/task/registry.h"
 
@@ -176,14 +177,17 @@ class RunKeeper final : public agent::Callback {
 
 }  // namespace
 
-std::unique_ptr<agent::Learner> make_learner(const RunConfig& config, const env::Env& env) {
+std::unique_ptr<agent::Learner> make_learner(const RunConfig& config, const env::Env& env,
+                                             std::vector<agent::Demonstration> demonstrations) {
   if (config.agent == "sac") {
     require(!env.discrete_actions(),
             "train: sac needs continuous actions; task '{}' has a discrete action set (use "
             "--agent dgpq)",
             env.task().name());
+    agent::SacGuide guide;
+    if (config.guide == "witnesses") guide = sac_guide(config, env.task(), std::move(demonstrations));
     return std::make_unique<agent::SacLearner>(env, sac_config(config, env.task()), config.seed,
-                                               config.steps);
+                                               config.steps, std::move(guide));
   }
   require(env.discrete_actions(),
           "train: --agent dgpq needs a task with a discrete action set; '{}' has continuous "
@@ -198,7 +202,12 @@ TrainSummary train(const RunConfig& given, const RunDirectory& dir, const TrainO
       options.resume ? dir.read_task(given) : RunTask{task::load_task(given.task), {}};
   const RunConfig config = resolved(given, run_task.task);
   const env::Env env(run_task.task, env_config(config));
-  std::unique_ptr<agent::Learner> learner = make_learner(config, env);
+  // A fresh guided run searches its witnesses first (in its wall time); a resumed one has them in
+  // its checkpoint.
+  DemonstrationSearch search;
+  if (config.guide == "witnesses" && !options.resume) search = search_demonstrations(config, env.task());
+  std::unique_ptr<agent::Learner> learner =
+      make_learner(config, env, std::move(search.demonstrations));
   const std::int64_t until = config.agent == "sac" ? config.steps : *config.episodes;
 
   std::vector<std::string> columns = common_progress_columns();
@@ -217,6 +226,7 @@ TrainSummary train(const RunConfig& given, const RunDirectory& dir, const TrainO
     dir.create();
     dir.write_task(run_task.task);
     log.emplace(ProgressWriter::create(dir.progress_path(), columns));
+    state.wall_s = search.seconds;
   }
   dir.write_config(config);
 
@@ -242,6 +252,8 @@ TrainSummary train(const RunConfig& given, const RunDirectory& dir, const TrainO
   s.peak_at = state.peak_at;
   s.stopped = keeper.stopped();
   s.metrics = keeper.last_metrics();
+  s.guide_points = search.points;
+  s.guide_s = search.seconds;
   if (config.agent == "dgpq")
   {
     s.assumptions = agent::dgpq_assumption_report(env, dgpq_config(config), config.pac_epsilon,

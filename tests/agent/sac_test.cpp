@@ -76,6 +76,58 @@ TEST(SacAgent, UpdateAndActAllocateNothing) {
   EXPECT_EQ(guard.stats().count, 0u);
 }
 
+TEST(SacAgent, UpdateWithDemonstrationsAllocatesNothing) {
+  Rng rng(1);
+  ReplayBuffer buffer = random_buffer(5, 2, 500, rng);
+  ReplayBuffer demos = random_buffer(5, 2, 200, rng);
+  SacConfig c = small_config();
+  c.demo_share = 0.25;
+  c.bc_weight = 1.0;
+  SacAgent agent(5, 2, c, rng);
+  agent.update(buffer, rng, &demos);
+  testing::AllocationGuard guard;
+  for (int i = 0; i < 5; ++i) agent.update(buffer, rng, &demos);
+  EXPECT_EQ(guard.stats().count, 0u);
+}
+
+// With only demonstrations of one action at every observation and a critic that prefers them
+// (the Q-filter keeps them), behaviour cloning pulls the actor's mean to that action.
+TEST(SacAgent, BehaviourCloningPullsTheMeanToTheDemonstratedAction) {
+  Rng rng(3);
+  ReplayBuffer buffer = random_buffer(3, 1, 300, rng);
+  ReplayBuffer demos(3, 1, 300);
+  Eigen::VectorXf o(3), a(1);
+  a(0) = 0.6f;
+  for (int i = 0; i < 300; ++i) {
+    for (int k = 0; k < 3; ++k) o(k) = static_cast<float>(rng.normal());
+    demos.add(o, a, 1.0f, o, true);  // demonstrated: reward 1, the buffer's rewards are N(0, 1)
+  }
+  SacConfig c = small_config();
+  c.demo_share = 0.5;
+  c.bc_weight = 10.0;
+  SacAgent agent(3, 1, c, rng);
+  double accepted = 0.0;
+  for (int i = 0; i < 1500; ++i) accepted += agent.update(buffer, rng, &demos).bc_accepted / 1500;
+  EXPECT_GT(accepted, 0.0);
+  Eigen::VectorXf action(1);
+  double gap = 0.0;
+  for (int i = 0; i < 20; ++i) {
+    for (int k = 0; k < 3; ++k) o(k) = static_cast<float>(rng.normal());
+    agent.act(o, true, rng, action);
+    gap += std::abs(action(0) - 0.6) / 20;
+  }
+  EXPECT_LT(gap, 0.15);
+}
+
+TEST(SacConfig, RejectsOutOfRangeDemonstrationSettings) {
+  SacConfig c;
+  c.demo_share = 1.0;
+  EXPECT_THROW(c.validate(), InvalidArgument);
+  c = SacConfig{};
+  c.bc_weight = -1;
+  EXPECT_THROW(c.validate(), InvalidArgument);
+}
+
 TEST(SacAgent, UpdateAllocatesNothingAtDefaultSizes) {
   Rng rng(1);
   ReplayBuffer buffer = random_buffer(17, 6, 300, rng);

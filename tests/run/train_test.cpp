@@ -258,5 +258,65 @@ TEST(EvaluateRun, DgpqRunsAreEvaluatedLikeSacRuns) {
   EXPECT_EQ(RunDirectory(dir).read_eval()["ds_rate"], 1.0);
 }
 
+// A guided run on the DC motor (a linear plant: its witnesses are QP-seeded and cheap).
+RunConfig guided_config() {
+  RunConfig c;
+  c.task = "dcmotor";
+  c.guide = "witnesses";
+  c.guide_points = 8;
+  c.hidden = {16, 16};
+  c.batch = 32;
+  c.steps = 700;
+  c.learning_starts = 50;
+  c.eval_every = 100;
+  c.eval_points = 3;
+  c.checkpoint_every = 250;
+  c.seed = 4;
+  return c;
+}
+
+TEST(Train, GuidedRunIsDeterministicAndResumedAfterSigkillEndsLikeTheUninterruptedRun) {
+  const RunConfig c = guided_config();
+  const RunDirectory full(testing::make_temp_dir()), two(testing::make_temp_dir()),
+      part(testing::make_temp_dir());
+  const TrainSummary s = train(c, full, quiet());
+  EXPECT_EQ(s.guide_points, 8);
+  EXPECT_GE(s.wall_s, s.guide_s);
+  const ProgressTable t = read_progress(full.progress_path());
+  EXPECT_GT(t.column("demo_transitions").back(), 0.0);
+  RunConfig threads = c;
+  threads.threads = 2;
+  train(threads, two, quiet());
+  EXPECT_EQ(without_timing(full.progress_path()), without_timing(two.progress_path()));
+  EXPECT_EQ(read_text_file(full.policy_path()), read_text_file(two.policy_path()));
+  train_and_kill(c, part, 550);
+  TrainOptions resume = quiet();
+  resume.resume = true;
+  train(c, part, resume);
+  EXPECT_EQ(without_timing(full.progress_path()), without_timing(part.progress_path()));
+  EXPECT_EQ(read_text_file(full.policy_path()), read_text_file(part.policy_path()));
+}
+
+TEST(Train, GuidedRunRefusesATaskWithoutWitnessesAndAZeroBudget) {
+  RunConfig c = guided_config();
+  c.deadline = 1;  // the DC motor reaches nothing in one step
+  try {
+    train(c, RunDirectory(testing::make_temp_dir()), quiet());
+    ADD_FAILURE() << "no error";
+  } catch (const InvalidArgument& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("found no witness"), std::string::npos) << what;
+    EXPECT_EQ(what.find('\n'), std::string::npos) << what;
+  }
+  for (const char* field : {"guide-points", "guide-starts", "guide-iterations"}) {
+    RunConfig zero = guided_config();
+    set_field(zero, field, "0");
+    EXPECT_THROW(zero.validate(), InvalidArgument) << field;
+  }
+  RunConfig unknown = guided_config();
+  unknown.guide = "oracle";
+  EXPECT_THROW(unknown.validate(), InvalidArgument);
+}
+
 }  // namespace
 }  // namespace dsrl::run

@@ -40,6 +40,13 @@ struct SacConfig {
   /// Worker threads for an update (1 or 2: the two critics run side by side). Results do not depend
   /// on it.
   int threads = 1;
+  /// Learning from demonstrations (used when update() is given a demonstration buffer): this share
+  /// of every batch is drawn from it (DDPGfD), and the actor's loss gets bc_weight times the mean
+  /// over the batch of ||tanh(mu(o)) - a_demo||^2 on the demonstration columns where the critics
+  /// prefer the demonstrated action, min_k Q_k(o, a_demo) > min_k Q_k(o, a_pi) (Nair et al.'s
+  /// Q-filter; Q at a_demo is the critic phase's value, before its step).
+  double demo_share = 0.0;
+  double bc_weight = 0.0;
 
   /// @throws InvalidArgument naming the first field out of range.
   void validate() const;
@@ -90,6 +97,8 @@ struct SacLosses {
   double actor_loss = 0.0;
   double ent_coef = 0.0;
   double ent_coef_loss = 0.0;
+  double bc_loss = 0.0;      ///< the filtered behaviour-cloning term (0 without demonstrations)
+  double bc_accepted = 0.0;  ///< the share of demonstration columns the Q-filter kept
 };
 
 class SacAgent {
@@ -113,9 +122,13 @@ class SacAgent {
   void act(const Eigen::Ref<const Eigen::VectorXf>& obs, bool deterministic, Rng& rng,
            Eigen::Ref<Eigen::VectorXf> action);
 
-  /// One gradient update on a batch drawn from buffer (with replacement) using rng.
-  /// @throws InvalidArgument if the buffer is empty or its dimensions differ from the agent's.
-  SacLosses update(const ReplayBuffer& buffer, Rng& rng);
+  /// One gradient update on a batch drawn from buffer (with replacement) using rng; with a
+  /// non-empty `demonstrations` buffer, round(demo_share * batch) of the batch's columns come from
+  /// it and the behaviour-cloning term applies to them (SacConfig). Allocates nothing.
+  /// @throws InvalidArgument if the buffer is empty or a buffer's dimensions differ from the
+  /// agent's.
+  SacLosses update(const ReplayBuffer& buffer, Rng& rng,
+                   const ReplayBuffer* demonstrations = nullptr);
 
   /// Floating-point operations of one update (multiply-adds count 2; GEMM work only).
   double update_flops() const;
@@ -136,7 +149,7 @@ class SacAgent {
 
  private:
   struct Parallel;
-  void gather(const ReplayBuffer& buffer, Rng& rng);
+  void gather(const ReplayBuffer& buffer, const ReplayBuffer* demos, int demo_columns, Rng& rng);
   void fill_normal(Rng& rng, Matrix& out);
   void critic_pass(int k, bool with_params);
 
@@ -150,7 +163,7 @@ class SacAgent {
 
   // Per-update buffers (batch_size columns).
   Matrix obs_, act_, next_obs_, noise_, next_noise_, d_action_;
-  Eigen::VectorXf rew_, done_, target_, d_log_prob_;
+  Eigen::VectorXf rew_, done_, target_, d_log_prob_, q_demo_;
   nn::MlpBatch<float> actor_batch_, actor_next_batch_;
   nn::MlpBatch<float> q_batch_[2], q_target_batch_[2];
   nn::SquashedGaussian<float> dist_, next_dist_;

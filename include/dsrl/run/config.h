@@ -76,6 +76,15 @@ struct RunConfig {
   double ent_coef = 1.0;
   bool fixed_ent_coef = false;
   std::optional<double> target_entropy;  ///< default: -dim(A)
+  // SAC taught by witnesses (docs/TRAINING.md, "Guided training"; run/guide.h).
+  std::string guide = "none";  ///< none (the paper's method) or witnesses
+  int guide_points = 200;      ///< initial states the witnesses are searched on
+  int guide_starts = 12;       ///< search budget per state: optimisation starts
+  int guide_iterations = 150;  ///< and gradient iterations per start
+  double demo_share = 0.25;
+  double bc_weight = 1.0;
+  double curriculum_share = 0.5;
+  bool corrections = true;
   // DGPQ.
   double epsilon1 = 0.025;
   double lipschitz = 2.0;
@@ -169,6 +178,37 @@ void visit_fields(Config& c, Visitor&& v) {
     c.fixed_ent_coef);
   v(FieldInfo{"target-entropy", "Target entropy (default: -dim(A))", R::result, S::sac},
     c.target_entropy);
+  v(FieldInfo{"guide",
+              "none (the paper's method) or witnesses: taught by dsrl optimal's witnesses "
+              "(docs/TRAINING.md)",
+              R::result, S::sac},
+    c.guide);
+  v(FieldInfo{"guide-points", "witnesses: initial states the witnesses are searched on",
+              R::result, S::sac},
+    c.guide_points);
+  v(FieldInfo{"guide-starts", "witnesses: optimisation starts per searched state", R::result,
+              S::sac},
+    c.guide_starts);
+  v(FieldInfo{"guide-iterations", "witnesses: gradient iterations per optimisation start",
+              R::result, S::sac},
+    c.guide_iterations);
+  v(FieldInfo{"demo-share", "witnesses: share of every batch from the demonstrations", R::result,
+              S::sac},
+    c.demo_share);
+  v(FieldInfo{"bc-weight",
+              "witnesses: weight of the critic-filtered behaviour-cloning term (0: none)",
+              R::result, S::sac},
+    c.bc_weight);
+  v(FieldInfo{"curriculum-share",
+              "witnesses: share of episodes started along a witness, moving back to its start as "
+              "the policy succeeds (0: none)",
+              R::result, S::sac},
+    c.curriculum_share);
+  v(FieldInfo{"corrections",
+              "witnesses: search a continuation from a state of every failed episode and learn "
+              "from it",
+              R::result, S::sac},
+    c.corrections);
   v(FieldInfo{"epsilon1", "DGPQ eps1: a delayed update needs a drop of more than 2 eps1",
               R::result, S::dgpq},
     c.epsilon1);

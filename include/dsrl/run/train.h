@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "dsrl/agent/learner.h"
+#include "dsrl/agent/sac_guide.h"
 #include "dsrl/run/config.h"
 #include "dsrl/run/directory.h"
 
@@ -45,13 +46,20 @@ struct TrainSummary {
   std::int64_t peak_at = 0;  ///< progress (in unit) of the first row with the peak rate
   bool stopped = false;      ///< the callback stopped training before the budget
   std::vector<agent::Metric> metrics;  ///< the learner's metrics of the last row
+  /// guide = witnesses, a fresh run: states the witnesses were searched on, and the search's wall
+  /// time (part of wall_s).
+  int guide_points = 0;
+  double guide_s = 0.0;
   /// DGPQ: its guarantee's assumptions as far as they can be checked (agent/dgpq_theorem.h).
   std::vector<std::string> assumptions;
 };
 
-/// The learner `config` names on `env` (config resolved; SAC's buffer sized for the budget).
+/// The learner `config` names on `env` (config resolved; SAC's buffer sized for the budget). With
+/// guide = witnesses, a guided SAC learner taught by `demonstrations` (run/guide.h); one built
+/// without them is what a checkpoint is read into.
 /// @throws InvalidArgument if the agent does not fit the task's actions.
-std::unique_ptr<agent::Learner> make_learner(const RunConfig& config, const env::Env& env);
+std::unique_ptr<agent::Learner> make_learner(const RunConfig& config, const env::Env& env,
+                                             std::vector<agent::Demonstration> demonstrations = {});
 
 /// Trains `config` (resolved against its task here) in `dir`.
 /// @throws InvalidArgument on a bad config; Error when resuming a run that has no checkpoint or

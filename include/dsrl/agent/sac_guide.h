@@ -1,0 +1,69 @@
+#pragma once
+// What a SAC learner can be taught with (sac_learner.h): demonstrations, deadline-safe input
+// sequences from initial states that are replayed through the training environment into a
+// demonstration buffer (exact transitions, the training rewards and observations), and a
+// demonstrator that the learner asks, from states its own failed episodes went through, for a
+// deadline-safe continuation (on-policy corrections, as DAgger asks its expert). The
+// demonstrations are used as the literature on learning from demonstrations does: a share of every
+// batch (DDPGfD), a behaviour-cloning term filtered by the critics (Nair et al. 2018; SacConfig),
+// and episodes that start along a demonstration, at first shortly before it reaches the target and
+// further back as the policy succeeds from there (a reverse curriculum, Salimans & Chen 2018).
+// The agent module knows nothing of how demonstrations are found (run/guide.h finds them with
+// eval's witness search).
+
+#include <cstdint>
+#include <memory>
+#include <vector>
+
+#include "dsrl/core/random.h"
+#include "dsrl/core/sets.h"
+
+namespace dsrl::agent {
+
+/// Plant inputs from an initial state whose episode is deadline-safe.
+struct Demonstration {
+  Vector s0;
+  std::vector<Vector> inputs;
+};
+
+/// Finds a deadline-safe continuation of an episode in progress.
+class Demonstrator {
+ public:
+  virtual ~Demonstrator() = default;
+  /// Writes steps_left plant inputs to `inputs` whose continuation from `state` is deadline-safe
+  /// (`reached`: the episode has reached the target already) and returns true, or returns false.
+  /// Must be a function of its arguments and rng's state.
+  virtual bool continuation(const Vector& state, int steps_left, bool reached, Rng& rng,
+                            std::vector<Vector>& inputs) = 0;
+};
+
+struct GuideConfig {
+  /// Episodes that start along a demonstration while the curriculum runs (0: none).
+  double curriculum_share = 0.5;
+  /// Curriculum: the start lies this many steps before the demonstration's first reach, at first
+  /// curriculum_step; it moves curriculum_step further back whenever the last curriculum_window
+  /// episodes started there were deadline-safe at a rate of curriculum_success or more, and the
+  /// curriculum ends when every start is a demonstration's initial state.
+  int curriculum_step = 3;
+  int curriculum_window = 20;
+  double curriculum_success = 0.6;
+  /// On-policy corrections: after a training episode that is not deadline-safe, ask the
+  /// demonstrator from one state the policy went through (drawn uniformly) and add its
+  /// continuation to the demonstration buffer (false: never ask).
+  bool corrections = true;
+  /// Transitions the demonstration buffer holds (the oldest corrections are overwritten first
+  /// once it is full; the initial demonstrations take the first places).
+  std::int64_t capacity = 200'000;
+
+  /// @throws InvalidArgument naming the first field out of range.
+  void validate() const;
+};
+
+struct SacGuide {
+  bool enabled = false;  ///< false: the learner is not taught (the rest is ignored)
+  GuideConfig config;
+  std::vector<Demonstration> demonstrations;  ///< replayed into the buffer at construction
+  std::shared_ptr<Demonstrator> demonstrator;  ///< for corrections (may be null: none)
+};
+
+}  // namespace dsrl::agent
