@@ -4,6 +4,8 @@ foreach(source IN LISTS DSRL_BENCH_SOURCES)
   get_filename_component(name ${source} NAME_WE)
   add_executable(${name} ${source})
   target_link_libraries(${name} PRIVATE benchmark::benchmark_main)
+  # Benchmarks on the example task files (docs/examples) read them from the source tree.
+  target_compile_definitions(${name} PRIVATE DSRL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   foreach(module IN LISTS DSRL_MODULES)
     if(TARGET dsrl_${module})
       target_link_libraries(${name} PRIVATE dsrl_${module})

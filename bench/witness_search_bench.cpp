@@ -6,6 +6,7 @@
 
 #include <benchmark/benchmark.h>
 
+#include <string>
 #include <vector>
 
 #include "dsrl/env/rollout.h"
@@ -15,33 +16,12 @@
 
 namespace {
 
-constexpr const char* kPendulum = R"(
-name = "pendulum-swing"
-dt = 0.05
-deadline = 60
-[plant]
-type = "ode"
-rhs = ["x2", "-9.81*sin(x1) - 0.2*x2 + u1"]
-substeps = 4
-[actions]
-low = [-4.0]
-high = [4.0]
-[initial]
-low = [-0.5, -0.5]
-high = [0.5, 0.5]
-[target]
-center = [2.2, 0.0]
-radius = 0.2
-[[unsafe]]
-low = [-inf, -inf]
-high = [-1.5, inf]
-[limits]
-low = [-4.0, -10.0]
-high = [4.0, 10.0]
-)";
+const std::string kPendulum =
+    std::string(DSRL_SOURCE_DIR) + "/docs/examples/pendulum-swing.toml";
 
 dsrl::task::Task bench_task(int which) {
-  return which == 0 ? dsrl::task::task_from_toml(kPendulum) : dsrl::task::builtin_task("dcmotor");
+  return which == 0 ? dsrl::task::task_from_toml_file(kPendulum)
+                    : dsrl::task::builtin_task("dcmotor");
 }
 
 std::vector<dsrl::Vector> draw_states(const dsrl::task::Task& task) {

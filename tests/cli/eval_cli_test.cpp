@@ -65,6 +65,37 @@ TEST(OptimalCli, SameSeedSameAnswerAnyThreads) {
             nlohmann::json::parse(b.out).at("p_star_lo"));
 }
 
+// The witnesses file is a trajectories file that dsrl plot draws; on the integrator at T = 3 a
+// witness exists exactly from x0 <= 3.5, and reaches by step ceil(x0 - 0.5) at the latest 3.
+TEST(OptimalCli, WritesTheWitnessesAsTrajectoriesThatPlotDraws) {
+  const std::string dir = make_temp_dir();
+  const std::string task = write_integrator(dir);
+  const std::string file = dir + "/witnesses.csv";
+  const CommandResult r = run_dsrl("optimal --task " + task + " --deadline 3 --points 40 --seed 2 "
+                                   "--witnesses " + file + " --json");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const int witnesses = nlohmann::json::parse(r.out).at("witnesses");
+  ASSERT_GT(witnesses, 0);
+  std::ifstream in(file);
+  std::string line;
+  int starts = 0;
+  while (std::getline(in, line)) {
+    if (line.empty() || line[0] == '#' || line.rfind("trajectory", 0) == 0) continue;
+    std::stringstream row(line);
+    std::string label, step, x;
+    std::getline(row, label, ',');
+    std::getline(row, step, ',');
+    std::getline(row, x, ',');
+    if (step == "0") {
+      ++starts;
+      EXPECT_LE(std::stod(x), 3.5) << line;
+    }
+  }
+  EXPECT_EQ(starts, witnesses);
+  const CommandResult plot = run_dsrl("plot --trajectories " + file + " --out " + dir);
+  EXPECT_EQ(plot.exit_code, 0) << plot.err;
+}
+
 TEST(OptimalCli, RejectsDiscreteTasksAndBadOptions) {
   const CommandResult discrete = run_dsrl("optimal --task dcmotor-discrete --points 5");
   EXPECT_NE(discrete.exit_code, 0);

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <string>
 
 #include "dsrl/core/error.h"
 #include "dsrl/env/trajectory_csv.h"
@@ -24,31 +25,9 @@ WitnessQuery query(Vector state, int steps_left, bool reached = false) {
   return q;
 }
 
-// A damped pendulum that must be swung up (docs/examples/pendulum-swing.toml).
-constexpr const char* kPendulum = R"(
-name = "pendulum-swing"
-dt = 0.05
-deadline = 60
-[plant]
-type = "ode"
-rhs = ["x2", "-9.81*sin(x1) - 0.2*x2 + u1"]
-substeps = 4
-[actions]
-low = [-4.0]
-high = [4.0]
-[initial]
-low = [-0.5, -0.5]
-high = [0.5, 0.5]
-[target]
-center = [2.2, 0.0]
-radius = 0.2
-[[unsafe]]
-low = [-inf, -inf]
-high = [-1.5, inf]
-[limits]
-low = [-4.0, -10.0]
-high = [4.0, 10.0]
-)";
+// A damped pendulum that must be swung up, T = 60.
+const std::string kPendulum =
+    std::string(DSRL_SOURCE_DIR) + "/docs/examples/pendulum-swing.toml";
 
 // On the integrator x_{k+1} = x_k + u_k, |u| <= 1, target [-0.5, 0.5]: from x the target is
 // reachable within k steps iff x <= k + 0.5 (integrator_task.h).
@@ -124,7 +103,7 @@ TEST(SearchWitness, RejectsBadQueries) {
 // Along a witness of the swing-up, the state at step j with T - j steps left has a witness: the
 // rest of the first one, which as a warm start is accepted without a descent.
 TEST(SearchWitness, ThePendulumSwingUpContinuesAlongItsWitness) {
-  const task::Task t = task::task_from_toml(kPendulum);
+  const task::Task t = task::task_from_toml_file(kPendulum);
   OptimalConfig config;
   config.points = 3;
   config.seed = 11;
