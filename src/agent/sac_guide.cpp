@@ -186,15 +186,7 @@ void SacLearner::save_guide(ArchiveWriter& out) const {
     out.put_array(flat);
     out.put<std::int32_t>(g.reach[d]);
   }
-  const ReplayBuffer& b = g.buffer;
-  const auto n = static_cast<std::size_t>(b.size());
-  out.put(b.size());
-  out.put(b.position());
-  out.put_array(b.obs().data(), n * b.obs_dim());
-  out.put_array(b.actions().data(), n * b.act_dim());
-  out.put_array(b.rewards().data(), n);
-  out.put_array(b.next_obs().data(), n * b.obs_dim());
-  out.put_array(b.terminated().data(), n);
+  put_buffer(out, g.buffer);
 }
 
 void SacLearner::load_guide(ArchiveReader& in) {
@@ -229,20 +221,11 @@ void SacLearner::load_guide(ArchiveReader& in) {
     if (g.reach[d] < 1 || g.reach[d] > T) in.fail("demonstration reach step", "is out of range");
   }
   ReplayBuffer& b = g.buffer;
-  const auto size = in.get<std::int64_t>("demonstration buffer size");
-  const auto pos = in.get<std::int64_t>("demonstration buffer position");
-  if (size < 0 || size > b.capacity())
-    in.fail("demonstration buffer size",
-            fmt::format("is {}, this run's buffer holds {}", size, b.capacity()));
-  if (pos < 0 || pos > size || pos >= b.capacity())
+  const std::int64_t pos = get_buffer(in, b, "demonstration buffer");
+  const std::int64_t size = b.size();
+  if (pos > size || pos >= b.capacity() || (size < b.capacity() && pos != size))
     in.fail("demonstration buffer position", "is out of range");
   if (g.fixed < 0 || g.fixed > size) in.fail("demonstration buffer", "is out of range");
-  const auto un = static_cast<std::size_t>(size);
-  in.get_array(b.mutable_obs().data(), un * b.obs_dim(), "demonstration observations");
-  in.get_array(b.mutable_actions().data(), un * b.act_dim(), "demonstration actions");
-  in.get_array(b.mutable_rewards().data(), un, "demonstration rewards");
-  in.get_array(b.mutable_next_obs().data(), un * b.obs_dim(), "demonstration next observations");
-  in.get_array(b.mutable_terminated().data(), un, "demonstration terminations");
   b.set_size_position(size, pos);
 }
 

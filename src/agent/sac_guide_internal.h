@@ -3,11 +3,18 @@
 // source files.
 
 #include <memory>
+#include <string>
 #include <vector>
 
 #include "dsrl/agent/sac_learner.h"
 
 namespace dsrl::agent {
+
+// A replay buffer's size, position and filled columns in a checkpoint.
+void put_buffer(ArchiveWriter& out, const ReplayBuffer& buffer);
+// Reads what put_buffer wrote into `buffer` (fields named "<what> ..."), checking the size against
+// its capacity; returns the stored position, which the caller checks and sets.
+std::int64_t get_buffer(ArchiveReader& in, ReplayBuffer& buffer, const std::string& what);
 
 struct SacLearner::Guided {
   Guided(const env::Env& env, SacGuide g, Rng generator)

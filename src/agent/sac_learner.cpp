@@ -63,6 +63,38 @@ nn::Mlp<float> get_mlp(ArchiveReader& in, const char* field) {
 
 }  // namespace
 
+void put_buffer(ArchiveWriter& out, const ReplayBuffer& buffer) {
+  const std::int64_t n = buffer.size();
+  out.put(n);
+  out.put(buffer.position());
+  const auto un = static_cast<std::size_t>(n);
+  out.put_array(buffer.obs().data(), un * buffer.obs_dim());
+  out.put_array(buffer.actions().data(), un * buffer.act_dim());
+  out.put_array(buffer.rewards().data(), un);
+  out.put_array(buffer.next_obs().data(), un * buffer.obs_dim());
+  out.put_array(buffer.terminated().data(), un);
+}
+
+std::int64_t get_buffer(ArchiveReader& in, ReplayBuffer& buffer, const std::string& what) {
+  const auto field = [&](const char* name) { return what + " " + name; };
+  const auto n = in.get<std::int64_t>(field("size").c_str());
+  const auto pos = in.get<std::int64_t>(field("position").c_str());
+  if (n < 0 || n > buffer.capacity())
+    in.fail(field("size").c_str(),
+            fmt::format("is {}, this run's buffer holds {}", n, buffer.capacity()));
+  if (pos < 0) in.fail(field("position").c_str(), "is negative");
+  const auto un = static_cast<std::size_t>(n);
+  in.get_array(buffer.mutable_obs().data(), un * buffer.obs_dim(), field("observations").c_str());
+  in.get_array(buffer.mutable_actions().data(), un * buffer.act_dim(), field("actions").c_str());
+  in.get_array(buffer.mutable_rewards().data(), un, field("rewards").c_str());
+  in.get_array(buffer.mutable_next_obs().data(), un * buffer.obs_dim(),
+               field("next observations").c_str());
+  in.get_array(buffer.mutable_terminated().data(), un, field("terminations").c_str());
+  // Size first, position later: the caller sets the position it accepts.
+  buffer.set_size_position(n, n == buffer.capacity() ? 0 : n);
+  return pos;
+}
+
 SacActorPolicy::SacActorPolicy(const nn::Mlp<float>& actor, const Vector& action_low,
                                const Vector& action_high, int batch)
     : actor_(actor),
@@ -205,15 +237,7 @@ void SacLearner::save(ArchiveWriter& out) const {
   put_adam(out, agent.ent_coef_optimizer());
   out.put(agent.log_ent_coef());
   out.put<std::int64_t>(agent.num_updates());
-  const std::int64_t n = buffer_.size();
-  out.put(n);
-  out.put(buffer_.position());
-  const auto un = static_cast<std::size_t>(n);
-  out.put_array(buffer_.obs().data(), un * buffer_.obs_dim());
-  out.put_array(buffer_.actions().data(), un * buffer_.act_dim());
-  out.put_array(buffer_.rewards().data(), un);
-  out.put_array(buffer_.next_obs().data(), un * buffer_.obs_dim());
-  out.put_array(buffer_.terminated().data(), un);
+  put_buffer(out, buffer_);
   out.put_array(episode_s0_.data(), static_cast<std::size_t>(episode_s0_.size()));
   out.put_array(episode_inputs_);
   out.put(episode_return_);
@@ -245,17 +269,8 @@ void SacLearner::load(ArchiveReader& in) {
   get_adam(in, agent.ent_coef_optimizer(), "entropy optimiser");
   agent.log_ent_coef() = in.get<float>("entropy coefficient");
   agent.set_num_updates(in.get<std::int64_t>("updates"));
-  const auto n = in.get<std::int64_t>("buffer size");
-  const auto pos = in.get<std::int64_t>("buffer position");
-  if (n < 0 || n > buffer_.capacity())
-    in.fail("buffer size", fmt::format("is {}, this run's buffer holds {}", n, buffer_.capacity()));
-  if (pos < 0) in.fail("buffer position", "is negative");
-  const auto un = static_cast<std::size_t>(n);
-  in.get_array(buffer_.mutable_obs().data(), un * buffer_.obs_dim(), "buffer observations");
-  in.get_array(buffer_.mutable_actions().data(), un * buffer_.act_dim(), "buffer actions");
-  in.get_array(buffer_.mutable_rewards().data(), un, "buffer rewards");
-  in.get_array(buffer_.mutable_next_obs().data(), un * buffer_.obs_dim(), "buffer next observations");
-  in.get_array(buffer_.mutable_terminated().data(), un, "buffer terminations");
+  const std::int64_t pos = get_buffer(in, buffer_, "buffer");
+  const std::int64_t n = buffer_.size();
   buffer_.set_size_position(n, n == buffer_.capacity() ? pos % buffer_.capacity() : n);
   in.get_array(episode_s0_.data(), static_cast<std::size_t>(episode_s0_.size()), "episode start");
   episode_inputs_ = in.get_vector<double>("episode inputs", kMaxEpisodeInputs);
