@@ -153,7 +153,7 @@ std::vector<std::string> plot_runs(const std::vector<std::string>& dirs, const P
   const std::string out_dir = options.out_dir.empty() ? dirs.front() : options.out_dir;
   fs::create_directories(out_dir);
 
-  // task -> deadline -> "reward (obs)" -> curves over seeds
+  // task -> deadline -> "reward (obs[, guided by ...])" -> curves over seeds
   std::map<std::string, std::map<int, std::map<std::pair<std::string, std::string>, std::vector<Curve>>>>
       groups;
   for (const std::string& dir : runs) {
@@ -161,7 +161,10 @@ std::vector<std::string> plot_runs(const std::vector<std::string>& dirs, const P
     const run::RunConfig config = run.read_config();
     Curve c = read_curve(run);
     if (c.steps.empty()) continue;
-    groups[config.task][config.deadline.value_or(0)][{config.reward, config.obs}].push_back(
+    // Guided runs are their own curves beside the paper's method.
+    const std::string setting =
+        config.guide == "none" ? config.obs : config.obs + ", guided by " + config.guide;
+    groups[config.task][config.deadline.value_or(0)][{config.reward, setting}].push_back(
         std::move(c));
   }
   std::vector<std::string> figures;
@@ -206,7 +209,9 @@ std::vector<std::string> plot_runs(const std::vector<std::string>& dirs, const P
           dat << fmt::format("{} {:.6f} {:.6f} {:.6f} {:.6f}\n", b.steps[i], b.mean[i], b.lo[i],
                              b.hi[i], b.raw[i]);
         dat << "\n\n";
-        const std::string c = colour(key.first);
+        // Guided curves in a darker red than the paper's orange.
+        const std::string c =
+            key.second.find(", guided") == std::string::npos ? colour(key.first) : "#d62728";
         plots.push_back(fmt::format("'{}.dat' index {} using 1:3:4 with filledcurves lc rgb '{}' "
                                     "notitle",
                                     stem, block, c));
