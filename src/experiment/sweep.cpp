@@ -36,11 +36,6 @@ struct is_vector : std::false_type {};
 template <class T>
 struct is_vector<std::vector<T>> : std::true_type {};
 
-bool applies(run::FieldScope scope, const std::string& agent) {
-  return scope == run::FieldScope::common || (scope == run::FieldScope::sac && agent == "sac") ||
-         (scope == run::FieldScope::dgpq && agent == "dgpq");
-}
-
 struct FieldKind {
   bool list = false;
   run::FieldRole role = run::FieldRole::result;
@@ -257,7 +252,7 @@ nlohmann::ordered_json config_to_json(const run::RunConfig& config) {
   nlohmann::ordered_json j = nlohmann::ordered_json::object();
   run::visit_fields(config, [&](const run::FieldInfo& f, const auto& value) {
     using T = std::decay_t<decltype(value)>;
-    if (!applies(f.scope, config.agent)) return;
+    if (!run::field_applies(f.scope, config)) return;
     if constexpr (is_optional<T>::value) {
       if (value) j[std::string(f.name)] = *value;
     } else {

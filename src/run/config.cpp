@@ -115,11 +115,6 @@ std::string field_text(const T& v) {
   }
 }
 
-bool applies(FieldScope scope, const std::string& agent) {
-  return scope == FieldScope::common || (scope == FieldScope::sac && agent == "sac") ||
-         (scope == FieldScope::dgpq && agent == "dgpq");
-}
-
 // ---- reading -----------------------------------------------------------------------------------
 
 [[noreturn]] void wrong_type(std::string_view source, std::string_view key, std::string_view what) {
@@ -197,7 +192,7 @@ void read_value(const toml::node& node, std::optional<T>& out, std::string_view 
 std::string fields_text(const RunConfig& c, bool with_budget) {
   std::string out;
   visit_fields(c, [&](const FieldInfo& f, const auto& value) {
-    if (!applies(f.scope, c.agent) || !has_value(value)) return;
+    if (!field_applies(f.scope, c) || !has_value(value)) return;
     if (f.role == FieldRole::operational || (f.role == FieldRole::budget && !with_budget)) return;
     out += fmt::format("{} = {}\n", f.name, field_text(value));
   });
@@ -205,6 +200,16 @@ std::string fields_text(const RunConfig& c, bool with_budget) {
 }
 
 }  // namespace
+
+bool field_applies(FieldScope scope, const RunConfig& config) {
+  switch (scope) {
+    case FieldScope::common: return true;
+    case FieldScope::sac: return config.agent == "sac";
+    case FieldScope::dgpq: return config.agent == "dgpq";
+    case FieldScope::guided: return config.agent == "sac" && config.guide != "none";
+  }
+  return false;
+}
 
 std::vector<std::string> field_names() {
   std::vector<std::string> names;
@@ -297,7 +302,7 @@ std::string to_toml(const RunConfig& config, std::string_view comment) {
   std::string out;
   if (!comment.empty()) out += fmt::format("# {}\n", comment);
   visit_fields(config, [&](const FieldInfo& f, const auto& value) {
-    if (!applies(f.scope, config.agent) || !has_value(value)) return;
+    if (!field_applies(f.scope, config) || !has_value(value)) return;
     out += fmt::format("{} = {}\n", f.name, field_text(value));
   });
   return out;
@@ -347,12 +352,12 @@ std::vector<std::string> result_differences(const RunConfig& a, const RunConfig&
   std::vector<std::string> diffs;
   std::vector<std::pair<std::string_view, std::string>> left;
   visit_fields(a, [&](const FieldInfo& f, const auto& value) {
-    if (f.role == FieldRole::result && applies(f.scope, a.agent))
+    if (f.role == FieldRole::result && field_applies(f.scope, a))
       left.emplace_back(f.name, has_value(value) ? field_text(value) : "(default)");
   });
   std::size_t i = 0;
   visit_fields(b, [&](const FieldInfo& f, const auto& value) {
-    if (f.role != FieldRole::result || !applies(f.scope, a.agent)) return;
+    if (f.role != FieldRole::result || !field_applies(f.scope, a)) return;
     const std::string right = has_value(value) ? field_text(value) : "(default)";
     if (i < left.size() && left[i].second != right)
       diffs.push_back(fmt::format("{}: {} vs {}", f.name, left[i].second, right));

@@ -318,5 +318,26 @@ TEST(Train, GuidedRunRefusesATaskWithoutWitnessesAndAZeroBudget) {
   EXPECT_THROW(unknown.validate(), InvalidArgument);
 }
 
+// An unguided run's config and identity do not mention the guide's fields (they are what they
+// were before guides existed); a guided run's carry all of them and read back.
+TEST(Train, GuideFieldsBelongToGuidedRunsOnly) {
+  RunConfig unguided = guided_config();
+  unguided.guide = "none";
+  unguided.bc_weight = 7.0;  // not used, so not part of the run
+  const std::string text = to_toml(unguided);
+  for (const char* key : {"guide", "demo-share", "bc-weight", "corrections"})
+    EXPECT_EQ(text.find(std::string("\n") + key + " ="), std::string::npos) << key;
+  RunConfig plain = unguided;
+  plain.bc_weight = RunConfig{}.bc_weight;
+  EXPECT_EQ(identity_hash(unguided), identity_hash(plain));
+  const RunConfig guided = guided_config();
+  const std::string guided_text = to_toml(guided);
+  EXPECT_NE(guided_text.find("\nguide = \"witnesses\""), std::string::npos) << guided_text;
+  EXPECT_NE(identity_hash(guided), identity_hash(plain));
+  const RunConfig back = from_toml(guided_text, "test");
+  EXPECT_EQ(back.guide, "witnesses");
+  EXPECT_EQ(back.guide_points, 8);
+}
+
 }  // namespace
 }  // namespace dsrl::run

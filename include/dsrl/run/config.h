@@ -27,8 +27,9 @@
 namespace dsrl::run {
 
 enum class FieldRole { result, budget, operational };
-/// Which learner a field belongs to (or both).
-enum class FieldScope { common, sac, dgpq };
+/// Which learner a field belongs to (or both); `guided`: SAC runs with guide = witnesses only (so
+/// that an unguided run's config.toml and identity are what they were before guides existed).
+enum class FieldScope { common, sac, dgpq, guided };
 
 struct FieldInfo {
   std::string_view name;  ///< the TOML key and the command-line option without "--"
@@ -181,33 +182,33 @@ void visit_fields(Config& c, Visitor&& v) {
   v(FieldInfo{"guide",
               "none (the paper's method) or witnesses: taught by dsrl optimal's witnesses "
               "(docs/TRAINING.md)",
-              R::result, S::sac},
+              R::result, S::guided},
     c.guide);
   v(FieldInfo{"guide-points", "witnesses: initial states the witnesses are searched on",
-              R::result, S::sac},
+              R::result, S::guided},
     c.guide_points);
   v(FieldInfo{"guide-starts", "witnesses: optimisation starts per searched state", R::result,
-              S::sac},
+              S::guided},
     c.guide_starts);
   v(FieldInfo{"guide-iterations", "witnesses: gradient iterations per optimisation start",
-              R::result, S::sac},
+              R::result, S::guided},
     c.guide_iterations);
   v(FieldInfo{"demo-share", "witnesses: share of every batch from the demonstrations", R::result,
-              S::sac},
+              S::guided},
     c.demo_share);
   v(FieldInfo{"bc-weight",
               "witnesses: weight of the critic-filtered behaviour-cloning term (0: none)",
-              R::result, S::sac},
+              R::result, S::guided},
     c.bc_weight);
   v(FieldInfo{"curriculum-share",
               "witnesses: share of episodes started along a witness, moving back to its start as "
               "the policy succeeds (0: none)",
-              R::result, S::sac},
+              R::result, S::guided},
     c.curriculum_share);
   v(FieldInfo{"corrections",
               "witnesses: search a continuation from a state of every failed episode and learn "
               "from it",
-              R::result, S::sac},
+              R::result, S::guided},
     c.corrections);
   v(FieldInfo{"epsilon1", "DGPQ eps1: a delayed update needs a drop of more than 2 eps1",
               R::result, S::dgpq},
@@ -245,6 +246,9 @@ void visit_fields(Config& c, Visitor&& v) {
 
 /// The names of every field, in order.
 std::vector<std::string> field_names();
+
+/// Whether a field of this scope belongs to `config` (its agent; guided fields: its guide).
+bool field_applies(FieldScope scope, const RunConfig& config);
 
 /// config with every default that depends on other fields made explicit (see the file comment);
 /// `task` is the task the config names. @throws InvalidArgument as validate().
