@@ -8,6 +8,7 @@
 
 #include "dsrl/core/error.h"
 #include "dsrl/nn/squashed_gaussian.h"
+#include "sac_guide_internal.h"
 
 namespace dsrl::agent {
 
@@ -62,6 +63,38 @@ nn::Mlp<float> get_mlp(ArchiveReader& in, const char* field) {
 
 }  // namespace
 
+void put_buffer(ArchiveWriter& out, const ReplayBuffer& buffer) {
+  const std::int64_t n = buffer.size();
+  out.put(n);
+  out.put(buffer.position());
+  const auto un = static_cast<std::size_t>(n);
+  out.put_array(buffer.obs().data(), un * buffer.obs_dim());
+  out.put_array(buffer.actions().data(), un * buffer.act_dim());
+  out.put_array(buffer.rewards().data(), un);
+  out.put_array(buffer.next_obs().data(), un * buffer.obs_dim());
+  out.put_array(buffer.terminated().data(), un);
+}
+
+std::int64_t get_buffer(ArchiveReader& in, ReplayBuffer& buffer, const std::string& what) {
+  const auto field = [&](const char* name) { return what + " " + name; };
+  const auto n = in.get<std::int64_t>(field("size").c_str());
+  const auto pos = in.get<std::int64_t>(field("position").c_str());
+  if (n < 0 || n > buffer.capacity())
+    in.fail(field("size").c_str(),
+            fmt::format("is {}, this run's buffer holds {}", n, buffer.capacity()));
+  if (pos < 0) in.fail(field("position").c_str(), "is negative");
+  const auto un = static_cast<std::size_t>(n);
+  in.get_array(buffer.mutable_obs().data(), un * buffer.obs_dim(), field("observations").c_str());
+  in.get_array(buffer.mutable_actions().data(), un * buffer.act_dim(), field("actions").c_str());
+  in.get_array(buffer.mutable_rewards().data(), un, field("rewards").c_str());
+  in.get_array(buffer.mutable_next_obs().data(), un * buffer.obs_dim(),
+               field("next observations").c_str());
+  in.get_array(buffer.mutable_terminated().data(), un, field("terminations").c_str());
+  // Size first, position later: the caller sets the position it accepts.
+  buffer.set_size_position(n, n == buffer.capacity() ? 0 : n);
+  return pos;
+}
+
 SacActorPolicy::SacActorPolicy(const nn::Mlp<float>& actor, const Vector& action_low,
                                const Vector& action_high, int batch)
     : actor_(actor),
@@ -96,7 +129,7 @@ void SacActorPolicy::act(const Eigen::Ref<const Matrix>& observations, Eigen::Re
 }
 
 SacLearner::SacLearner(const env::Env& env, const SacConfig& config, std::uint64_t seed,
-                       std::int64_t planned_steps)
+                       std::int64_t planned_steps, SacGuide guide)
     : env_(env),
       config_(config),
       buffer_(env.observation_dim(), env.action_dim(),
@@ -120,8 +153,9 @@ SacLearner::SacLearner(const env::Env& env, const SacConfig& config, std::uint64
   low_ = env_.action_low();
   span_ = env_.action_high() - env_.action_low();
   episode_inputs_.reserve(static_cast<std::size_t>(env_.deadline()) * env_.action_dim());
-  env_.reset(env_rng_);
-  episode_s0_ = env_.state();
+  // After every other stream, so that an unguided run draws what it drew before guides existed.
+  if (guide.enabled) make_guide(std::move(guide), root.split());
+  start_episode();
 }
 
 SacLearner::~SacLearner() = default;
@@ -147,13 +181,15 @@ void SacLearner::step() {
     window_.returns += episode_return_;
     ++window_.episodes;
     episode_return_ = 0.0;
+    if (guide_) end_guided_episode();
     episode_inputs_.clear();
-    env_.reset(env_rng_);
-    episode_s0_ = env_.state();
+    start_episode();
   }
   if (counters_.steps > config_.learning_starts && counters_.steps % config_.train_freq == 0) {
     for (int g = 0; g < config_.gradient_steps; ++g) {
-      const SacLosses l = agent_->update(buffer_, update_rng_);
+      const SacLosses l = agent_->update(buffer_, update_rng_, demonstrations());
+      window_.bc += l.bc_loss;
+      window_.bc_accepted += l.bc_accepted;
       window_.critic += l.critic_loss;
       window_.actor += l.actor_loss;
       window_.ent += l.ent_coef;
@@ -178,6 +214,9 @@ std::vector<Metric> SacLearner::take_metrics() {
                            {"ent_coef", mean_or_nan(window_.ent, window_.updates)},
                            {"ent_coef_loss", mean_or_nan(window_.ent_loss, window_.updates)},
                            {"updates", static_cast<double>(agent_->num_updates())}};
+  if (guide_) {
+    for (Metric& g : guide_metrics()) m.push_back(std::move(g));
+  }
   window_ = Window{};
   return m;
 }
@@ -198,15 +237,7 @@ void SacLearner::save(ArchiveWriter& out) const {
   put_adam(out, agent.ent_coef_optimizer());
   out.put(agent.log_ent_coef());
   out.put<std::int64_t>(agent.num_updates());
-  const std::int64_t n = buffer_.size();
-  out.put(n);
-  out.put(buffer_.position());
-  const auto un = static_cast<std::size_t>(n);
-  out.put_array(buffer_.obs().data(), un * buffer_.obs_dim());
-  out.put_array(buffer_.actions().data(), un * buffer_.act_dim());
-  out.put_array(buffer_.rewards().data(), un);
-  out.put_array(buffer_.next_obs().data(), un * buffer_.obs_dim());
-  out.put_array(buffer_.terminated().data(), un);
+  put_buffer(out, buffer_);
   out.put_array(episode_s0_.data(), static_cast<std::size_t>(episode_s0_.size()));
   out.put_array(episode_inputs_);
   out.put(episode_return_);
@@ -214,6 +245,11 @@ void SacLearner::save(ArchiveWriter& out) const {
     out.put(v);
   out.put(window_.updates);
   out.put(window_.episodes);
+  if (guide_) {
+    out.put(window_.bc);
+    out.put(window_.bc_accepted);
+    save_guide(out);
+  }
 }
 
 void SacLearner::load(ArchiveReader& in) {
@@ -233,17 +269,8 @@ void SacLearner::load(ArchiveReader& in) {
   get_adam(in, agent.ent_coef_optimizer(), "entropy optimiser");
   agent.log_ent_coef() = in.get<float>("entropy coefficient");
   agent.set_num_updates(in.get<std::int64_t>("updates"));
-  const auto n = in.get<std::int64_t>("buffer size");
-  const auto pos = in.get<std::int64_t>("buffer position");
-  if (n < 0 || n > buffer_.capacity())
-    in.fail("buffer size", fmt::format("is {}, this run's buffer holds {}", n, buffer_.capacity()));
-  if (pos < 0) in.fail("buffer position", "is negative");
-  const auto un = static_cast<std::size_t>(n);
-  in.get_array(buffer_.mutable_obs().data(), un * buffer_.obs_dim(), "buffer observations");
-  in.get_array(buffer_.mutable_actions().data(), un * buffer_.act_dim(), "buffer actions");
-  in.get_array(buffer_.mutable_rewards().data(), un, "buffer rewards");
-  in.get_array(buffer_.mutable_next_obs().data(), un * buffer_.obs_dim(), "buffer next observations");
-  in.get_array(buffer_.mutable_terminated().data(), un, "buffer terminations");
+  const std::int64_t pos = get_buffer(in, buffer_, "buffer");
+  const std::int64_t n = buffer_.size();
   buffer_.set_size_position(n, n == buffer_.capacity() ? pos % buffer_.capacity() : n);
   in.get_array(episode_s0_.data(), static_cast<std::size_t>(episode_s0_.size()), "episode start");
   episode_inputs_ = in.get_vector<double>("episode inputs", kMaxEpisodeInputs);
@@ -254,6 +281,11 @@ void SacLearner::load(ArchiveReader& in) {
     *v = in.get<double>("metrics window");
   window_.updates = in.get<std::int64_t>("metrics window");
   window_.episodes = in.get<std::int64_t>("metrics window");
+  if (guide_) {
+    window_.bc = in.get<double>("metrics window");
+    window_.bc_accepted = in.get<double>("metrics window");
+    load_guide(in);
+  }
   // Rebuild the episode in flight by replaying its inputs (the plant is deterministic).
   env_.reset(episode_s0_);
   const int act_dim = env_.action_dim();

@@ -41,6 +41,10 @@ agent::SacConfig sac_settings(const RunConfig& c) {
   s.learn_ent_coef = !c.fixed_ent_coef;
   s.target_entropy = c.target_entropy;
   s.threads = c.threads;
+  if (c.guide == "witnesses") {
+    s.demo_share = c.demo_share;
+    s.bc_weight = c.bc_weight;
+  }
   return s;
 }
 
@@ -109,11 +113,6 @@ std::string field_text(const T& v) {
   } else {
     return value_text(v);
   }
-}
-
-bool applies(FieldScope scope, const std::string& agent) {
-  return scope == FieldScope::common || (scope == FieldScope::sac && agent == "sac") ||
-         (scope == FieldScope::dgpq && agent == "dgpq");
 }
 
 // ---- reading -----------------------------------------------------------------------------------
@@ -193,7 +192,7 @@ void read_value(const toml::node& node, std::optional<T>& out, std::string_view 
 std::string fields_text(const RunConfig& c, bool with_budget) {
   std::string out;
   visit_fields(c, [&](const FieldInfo& f, const auto& value) {
-    if (!applies(f.scope, c.agent) || !has_value(value)) return;
+    if (!field_applies(f.scope, c) || !has_value(value)) return;
     if (f.role == FieldRole::operational || (f.role == FieldRole::budget && !with_budget)) return;
     out += fmt::format("{} = {}\n", f.name, field_text(value));
   });
@@ -201,6 +200,16 @@ std::string fields_text(const RunConfig& c, bool with_budget) {
 }
 
 }  // namespace
+
+bool field_applies(FieldScope scope, const RunConfig& config) {
+  switch (scope) {
+    case FieldScope::common: return true;
+    case FieldScope::sac: return config.agent == "sac";
+    case FieldScope::dgpq: return config.agent == "dgpq";
+    case FieldScope::guided: return config.agent == "sac" && config.guide != "none";
+  }
+  return false;
+}
 
 std::vector<std::string> field_names() {
   std::vector<std::string> names;
@@ -262,6 +271,14 @@ void RunConfig::validate() const {
   // The learner's own checks (SAC's threads, batch, ...; DGPQ's observation size) run when it is
   // built; the ones that need nothing but the config run here, so a bad value fails before a task
   // is loaded.
+  require(guide == "none" || guide == "witnesses", "guide must be none or witnesses (got '{}')",
+          guide);
+  require(guide == "none" || agent == "sac", "guide witnesses applies to --agent sac");
+  require(guide_points >= 1, "guide-points must be >= 1 (got {})", guide_points);
+  require(guide_starts >= 1, "guide-starts must be >= 1 (got {})", guide_starts);
+  require(guide_iterations >= 1, "guide-iterations must be >= 1 (got {})", guide_iterations);
+  require(curriculum_share >= 0 && curriculum_share <= 1,
+          "curriculum-share must be in [0, 1] (got {})", curriculum_share);
   if (agent == "sac") sac_settings(*this).validate();
 }
 
@@ -285,7 +302,7 @@ std::string to_toml(const RunConfig& config, std::string_view comment) {
   std::string out;
   if (!comment.empty()) out += fmt::format("# {}\n", comment);
   visit_fields(config, [&](const FieldInfo& f, const auto& value) {
-    if (!applies(f.scope, config.agent) || !has_value(value)) return;
+    if (!field_applies(f.scope, config) || !has_value(value)) return;
     out += fmt::format("{} = {}\n", f.name, field_text(value));
   });
   return out;
@@ -335,12 +352,12 @@ std::vector<std::string> result_differences(const RunConfig& a, const RunConfig&
   std::vector<std::string> diffs;
   std::vector<std::pair<std::string_view, std::string>> left;
   visit_fields(a, [&](const FieldInfo& f, const auto& value) {
-    if (f.role == FieldRole::result && applies(f.scope, a.agent))
+    if (f.role == FieldRole::result && field_applies(f.scope, a))
       left.emplace_back(f.name, has_value(value) ? field_text(value) : "(default)");
   });
   std::size_t i = 0;
   visit_fields(b, [&](const FieldInfo& f, const auto& value) {
-    if (f.role != FieldRole::result || !applies(f.scope, a.agent)) return;
+    if (f.role != FieldRole::result || !field_applies(f.scope, a)) return;
     const std::string right = has_value(value) ? field_text(value) : "(default)";
     if (i < left.size() && left[i].second != right)
       diffs.push_back(fmt::format("{}: {} vs {}", f.name, left[i].second, right));

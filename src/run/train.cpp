@@ -15,6 +15,7 @@
 #include "dsrl/core/error.h"
 #include "dsrl/core/output_directory.h"
 #include "dsrl/eval/evaluate.h"
+#include "dsrl/run/guide.h"
 #include "dsrl/run/progress.h"
 #include "dsrl/task/registry.h"
 
@@ -178,14 +179,17 @@ class RunKeeper final : public agent::Callback {
 
 }  // namespace
 
-std::unique_ptr<agent::Learner> make_learner(const RunConfig& config, const env::Env& env) {
+std::unique_ptr<agent::Learner> make_learner(const RunConfig& config, const env::Env& env,
+                                             std::vector<agent::Demonstration> demonstrations) {
   if (config.agent == "sac") {
     require(!env.discrete_actions(),
             "train: sac needs continuous actions; task '{}' has a discrete action set (use "
             "--agent dgpq)",
             env.task().name());
+    agent::SacGuide guide;
+    if (config.guide == "witnesses") guide = sac_guide(config, env.task(), std::move(demonstrations));
     return std::make_unique<agent::SacLearner>(env, sac_config(config, env.task()), config.seed,
-                                               config.steps);
+                                               config.steps, std::move(guide));
   }
   require(env.discrete_actions(),
           "train: --agent dgpq needs a task with a discrete action set; '{}' has continuous "
@@ -202,7 +206,12 @@ TrainSummary train(const RunConfig& given, const RunDirectory& dir, const TrainO
       options.resume ? dir.read_task(given) : RunTask{task::load_task(given.task), {}};
   const RunConfig config = resolved(given, run_task.task);
   const env::Env env(run_task.task, env_config(config));
-  std::unique_ptr<agent::Learner> learner = make_learner(config, env);
+  // A fresh guided run searches its witnesses first (in its wall time); a resumed one has them in
+  // its checkpoint.
+  DemonstrationSearch search;
+  if (config.guide == "witnesses" && !options.resume) search = search_demonstrations(config, env.task());
+  std::unique_ptr<agent::Learner> learner =
+      make_learner(config, env, std::move(search.demonstrations));
   const std::int64_t until = config.agent == "sac" ? config.steps : *config.episodes;
   // Taken once the configuration is known to fit, so that a bad one leaves no directory behind.
   OutputDirectory out = OutputDirectory::open(
@@ -235,6 +244,7 @@ TrainSummary train(const RunConfig& given, const RunDirectory& dir, const TrainO
     first.write_config(config);
     out.commit();
     log.emplace(ProgressWriter::resume(dir.progress_path(), columns, 0));
+    state.wall_s = search.seconds;
   }
 
   const bool show = options.progress_line == 1 || (options.progress_line == -1 && isatty(2) != 0);
@@ -262,6 +272,8 @@ TrainSummary train(const RunConfig& given, const RunDirectory& dir, const TrainO
   s.peak_at = state.peak_at;
   s.stopped = keeper.stopped();
   s.metrics = keeper.last_metrics();
+  s.guide_points = search.points;
+  s.guide_s = search.seconds;
   if (config.agent == "dgpq")
   {
     s.assumptions = agent::dgpq_assumption_report(env, dgpq_config(config), config.pac_epsilon,
