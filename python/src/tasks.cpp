@@ -1,6 +1,7 @@
 // dsrl.Task and its sets (read-only values), the built-in task names, and dsrl.simulate.
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 #include <pybind11/stl.h>
 
 #include <vector>
@@ -104,10 +105,44 @@ void bind_tasks(py::module_& m) {
         return fmt::format("HalfSpace(a={}, b={:g})", vector_text(h.a()), h.b());
       });
 
+  py::class_<CoordinateBall>(m, "CoordinateBall",
+                             "A closed ball over chosen coordinates {x : ||x[dims] - center|| <= radius}.")
+      .def_property_readonly("dims", [](const CoordinateBall& b) {
+        std::vector<int> dims;
+        for (int i : b.dims()) dims.push_back(i + 1);
+        return dims;
+      }, "The coordinates, 1-based as in task files.")
+      .def_property_readonly("center", [](const CoordinateBall& b) { return to_numpy(b.center()); })
+      .def_property_readonly("radius", &CoordinateBall::radius)
+      .def_property_readonly("dim", &CoordinateBall::dim)
+      .def("__repr__", [](const CoordinateBall& b) {
+        std::vector<std::string> dims;
+        for (int i : b.dims()) dims.push_back(std::to_string(i + 1));
+        return fmt::format("CoordinateBall(dims=[{}], center={}, radius={:g})", fmt::join(dims, ", "),
+                           vector_text(b.center()), b.radius());
+      });
+
+  py::class_<Polytope>(m, "Polytope", "A closed polytope {x : A x <= b}.")
+      .def_property_readonly("A", [](const Polytope& p) {
+        py::list rows;
+        for (Eigen::Index r = 0; r < p.A().rows(); ++r) rows.append(to_numpy(p.A().row(r).transpose()));
+        return rows;
+      }, "The rows of A.")
+      .def_property_readonly("b", [](const Polytope& p) { return to_numpy(p.b()); })
+      .def_property_readonly("dim", &Polytope::dim)
+      .def("__repr__", [](const Polytope& p) { return fmt::format("Polytope({} rows)", p.A().rows()); });
+
+  py::class_<ExpressionSet>(m, "ExpressionSet", "The set {x : expr(x) <= 0}.")
+      .def_property_readonly("expr", &ExpressionSet::text)
+      .def_property_readonly("dim", &ExpressionSet::dim)
+      .def("__repr__", [](const ExpressionSet& e) { return fmt::format("ExpressionSet('{} <= 0')", e.text()); });
+
   py::class_<Region>(m, "Region",
-                     "A target or unsafe set: a ball, a box, a half-space or a union of these.")
+                     "A target or unsafe set: a ball (over all or chosen coordinates), a box, a "
+                     "half-space, a polytope, an expression set or a union of these.")
       .def_property_readonly("kind", [](const Region& r) { return to_string(r.kind()); },
-                             "'ball', 'box', 'half-space' or 'union'.")
+                             "'ball', 'box', 'half-space', 'ball over chosen coordinates', 'polytope', "
+                             "'expression set' or 'union'.")
       .def_property_readonly("dim", &Region::dim)
       .def_property_readonly("shape",
                              [](const Region& r) -> py::object {
@@ -115,11 +150,15 @@ void bind_tasks(py::module_& m) {
                                  case Region::Kind::ball: return py::cast(r.ball());
                                  case Region::Kind::box: return py::cast(r.box());
                                  case Region::Kind::half_space: return py::cast(r.half_space());
+                                 case Region::Kind::coordinate_ball: return py::cast(r.coordinate_ball());
+                                 case Region::Kind::polytope: return py::cast(r.polytope());
+                                 case Region::Kind::expression: return py::cast(r.expression());
                                  case Region::Kind::set_union: break;
                                }
                                return py::none();
                              },
-                             "The Ball, Box or HalfSpace (None for a union).")
+                             "The Ball, Box, HalfSpace, CoordinateBall, Polytope or ExpressionSet "
+                             "(None for a union).")
       .def_property_readonly("members",
                              [](const Region& r) {
                                return std::vector<Region>(r.members().begin(), r.members().end());
@@ -155,6 +194,12 @@ void bind_tasks(py::module_& m) {
           case Region::Kind::half_space:
             return fmt::format("Region({})",
                                py::repr(py::cast(r.half_space())).cast<std::string>());
+          case Region::Kind::coordinate_ball:
+            return fmt::format("Region({})", py::repr(py::cast(r.coordinate_ball())).cast<std::string>());
+          case Region::Kind::polytope:
+            return fmt::format("Region({})", py::repr(py::cast(r.polytope())).cast<std::string>());
+          case Region::Kind::expression:
+            return fmt::format("Region({})", py::repr(py::cast(r.expression())).cast<std::string>());
           case Region::Kind::set_union: break;
         }
         return fmt::format("Region(union of {})", r.members().size());

@@ -196,10 +196,13 @@ std::string c_bound(double x) {
 
 /// The target's d(s) and membership in C: NAME_distance and NAME_in_target over float states, in
 /// double, as core/sets.h defines them for each form (ball, box with finite or infinite bounds,
-/// half-space, union).
+/// half-space, ball over chosen coordinates, polytope, union; not an expression set).
 std::string target_source(const Region& target, const std::string& name, int n) {
   std::string s = "\n";
   const std::span<const Region> members = target.members();
+  require(target.has_euclidean_distance(),
+          "C export: the target has an expression set (expr), which the generated C does not evaluate; "
+          "write it as a ball, box, half-space or polytope to export the rewards' d(s)");
   // Only sets without a centre take d(s) from their members (unused static functions would not
   // compile with -Werror).
   const bool member_distances = !target.has_center();
@@ -244,6 +247,50 @@ std::string target_source(const Region& target, const std::string& name, int n) 
             "  return sqrt(sum);\n}}\n",
             p, name);
       }
+    } else if (m.is_coordinate_ball()) {
+      const CoordinateBall& ball = m.coordinate_ball();
+      std::vector<std::string> dims;
+      for (int i : ball.dims()) dims.push_back(std::to_string(i));
+      const std::size_t k = ball.dims().size();
+      s += fmt::format(
+          "static const int {0}_dims[{1}] = {{{2}}};\nstatic const double {0}_center[{1}] = {3};\n"
+          "static const double {0}_radius = {4};\n",
+          p, k, fmt::join(dims, ", "), c_array(ball.center(), c_double), c_double(ball.radius()));
+      s += fmt::format(
+          "static double {0}_norm(const float x[{1}_STATE_DIM]) {{\n"
+          "  double sum = 0.0;\n  int i;\n"
+          "  for (i = 0; i < {2}; ++i) {{\n"
+          "    const double d = (double)x[{0}_dims[i]] - {0}_center[i];\n    sum += d * d;\n  }}\n"
+          "  return sum;\n}}\n"
+          "static int {0}_contains(const float x[{1}_STATE_DIM]) {{\n"
+          "  return {0}_norm(x) <= {0}_radius * {0}_radius;\n}}\n"
+          "static double {0}_distance(const float x[{1}_STATE_DIM]) {{\n"
+          "  const double d = sqrt({0}_norm(x)) - {0}_radius;\n  return d > 0.0 ? d : 0.0;\n}}\n",
+          p, name, k);
+    } else if (m.is_polytope()) {
+      const Polytope& poly = m.polytope();
+      std::string rows;
+      for (Eigen::Index r = 0; r < poly.A().rows(); ++r) {
+        rows += fmt::format("  {},\n", c_array(Vector(poly.A().row(r).transpose()), c_double));
+      }
+      s += fmt::format(
+          "static const double {0}_A[{1}][{2}] = {{\n{3}}};\nstatic const double {0}_b[{1}] = {4};\n"
+          "static const double {0}_norms[{1}] = {5};\n",
+          p, poly.A().rows(), n, rows, c_array(poly.b(), c_double),
+          c_array(Vector(poly.A().rowwise().norm()), c_double));
+      s += fmt::format(
+          "static double {0}_row(const float x[{1}_STATE_DIM], int r) {{\n"
+          "  double sum = 0.0;\n  int i;\n"
+          "  for (i = 0; i < {1}_STATE_DIM; ++i) sum += {0}_A[r][i] * (double)x[i];\n"
+          "  return sum;\n}}\n"
+          "static int {0}_contains(const float x[{1}_STATE_DIM]) {{\n  int r;\n"
+          "  for (r = 0; r < {2}; ++r) {{\n    if (!({0}_row(x, r) <= {0}_b[r])) return 0;\n  }}\n  return 1;\n}}\n"
+          "static double {0}_distance(const float x[{1}_STATE_DIM]) {{\n"
+          "  double d = 0.0;\n  int r;\n"
+          "  for (r = 0; r < {2}; ++r) {{\n"
+          "    const double e = ({0}_row(x, r) - {0}_b[r]) / {0}_norms[r];\n    if (e > d) d = e;\n  }}\n"
+          "  return d;\n}}\n",
+          p, name, poly.A().rows());
     } else {
       DSRL_ASSERT(m.is_half_space());
       const HalfSpace& h = m.half_space();

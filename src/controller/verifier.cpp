@@ -75,6 +75,18 @@ nlohmann::json region_json(const Region& r) {
     case Region::Kind::box: return {{"box", intervals(r.box())}};
     case Region::Kind::half_space:
       return {{"half_space", {{"a", values(r.half_space().a())}, {"b", r.half_space().b()}}}};
+    case Region::Kind::coordinate_ball: {
+      std::vector<int> dims;
+      for (int i : r.coordinate_ball().dims()) dims.push_back(i + 1);
+      return {{"coordinate_ball",
+               {{"dims", dims}, {"center", values(r.coordinate_ball().center())}, {"radius", r.coordinate_ball().radius()}}}};
+    }
+    case Region::Kind::polytope: {
+      nlohmann::json rows = nlohmann::json::array();
+      for (Eigen::Index i = 0; i < r.polytope().A().rows(); ++i) rows.push_back(values(r.polytope().A().row(i).transpose()));
+      return {{"polytope", {{"A", rows}, {"b", values(r.polytope().b())}}}};
+    }
+    case Region::Kind::expression: return {{"expression", {{"expr", r.expression().text()}, {"set", "expr <= 0"}}}};
     case Region::Kind::set_union: break;
   }
   nlohmann::json members = nlohmann::json::array();
@@ -93,6 +105,21 @@ std::string describe_region(const Region& r) {
     case Region::Kind::half_space:
       return fmt::format("half-space a.x <= {} with a = [{}]", real(r.half_space().b()),
                          fmt::join(values(r.half_space().a()), ", "));
+    case Region::Kind::coordinate_ball: {
+      std::vector<std::string> dims;
+      for (int i : r.coordinate_ball().dims()) dims.push_back(fmt::format("x{}", i + 1));
+      return fmt::format("ball over ({}): ||({}) - c|| <= {} with c = [{}], any other coordinates",
+                         fmt::join(dims, ", "), fmt::join(dims, ", "), real(r.coordinate_ball().radius()),
+                         fmt::join(values(r.coordinate_ball().center()), ", "));
+    }
+    case Region::Kind::polytope: {
+      std::vector<std::string> rows;
+      for (Eigen::Index i = 0; i < r.polytope().A().rows(); ++i)
+        rows.push_back(fmt::format("[{}]", fmt::join(values(r.polytope().A().row(i).transpose()), ", ")));
+      return fmt::format("polytope A x <= b with A = [{}], b = [{}]", fmt::join(rows, ", "),
+                         fmt::join(values(r.polytope().b()), ", "));
+    }
+    case Region::Kind::expression: return fmt::format("expression set {} <= 0", r.expression().text());
     case Region::Kind::set_union: break;
   }
   std::vector<std::string> members;

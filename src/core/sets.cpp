@@ -46,6 +46,32 @@ double max_distance_to_half_space(const HalfSpace& set, const Box& over) {
   return std::max(0.0, (largest - set.b()) / set.a().norm());
 }
 
+// The largest max(0, ||x_D - c|| - r) over a bounded box: the coordinates separate as for a ball.
+double max_distance_to_coordinate_ball(const CoordinateBall& ball, const Box& over) {
+  double sum = 0.0;
+  for (std::size_t k = 0; k < ball.dims().size(); ++k) {
+    const int i = ball.dims()[k];
+    const double c = ball.center()[static_cast<Eigen::Index>(k)];
+    const double far = std::max(std::abs(over.low()[i] - c), std::abs(over.high()[i] - c));
+    sum += far * far;
+  }
+  return std::max(0.0, std::sqrt(sum) - ball.radius());
+}
+
+// The largest max(0, max_i (a_i·x - b_i) / ||a_i||) over a bounded box: a maximum of linear
+// functions, each largest at the corner that follows the signs of its row.
+double max_distance_to_polytope(const Polytope& set, const Box& over) {
+  double largest = 0.0;
+  for (Eigen::Index r = 0; r < set.A().rows(); ++r) {
+    double top = 0.0;
+    for (Eigen::Index i = 0; i < set.A().cols(); ++i) {
+      top += std::max(set.A()(r, i) * over.low()[i], set.A()(r, i) * over.high()[i]);
+    }
+    largest = std::max(largest, (top - set.b()[r]) / set.A().row(r).norm());
+  }
+  return largest;
+}
+
 Box ball_bounding_box(const Ball& ball) {
   const Vector r = Vector::Constant(ball.dim(), ball.radius());
   return Box(ball.center() - r, ball.center() + r);
@@ -67,6 +93,31 @@ Box half_space_bounding_box(const HalfSpace& space) {
   } else {
     low[axis] = bound;
   }
+  return Box::with_infinite_bounds(low, high);
+}
+
+Box coordinate_ball_bounding_box(const CoordinateBall& ball) {
+  Vector low = Vector::Constant(ball.dim(), -kInfinity);
+  Vector high = Vector::Constant(ball.dim(), kInfinity);
+  for (std::size_t k = 0; k < ball.dims().size(); ++k) {
+    const int i = ball.dims()[k];
+    low[i] = ball.center()[static_cast<Eigen::Index>(k)] - ball.radius();
+    high[i] = ball.center()[static_cast<Eigen::Index>(k)] + ball.radius();
+  }
+  return Box::with_infinite_bounds(low, high);
+}
+
+// The intersection of the boxes of its axis-aligned rows (a row with one nonzero coefficient).
+Box polytope_bounding_box(const Polytope& set) {
+  Vector low = Vector::Constant(set.dim(), -kInfinity);
+  Vector high = Vector::Constant(set.dim(), kInfinity);
+  for (Eigen::Index r = 0; r < set.A().rows(); ++r) {
+    const Box row = half_space_bounding_box(HalfSpace(set.A().row(r).transpose(), set.b()[r]));
+    low = low.cwiseMax(row.low());
+    high = high.cwiseMin(row.high());
+  }
+  // An empty polytope (crossed bounds) keeps the box of its first row's bound.
+  high = high.cwiseMax(low);
   return Box::with_infinite_bounds(low, high);
 }
 
@@ -181,6 +232,95 @@ double HalfSpace::signed_distance(const Eigen::Ref<const Vector>& x) const {
   return (a_.dot(x) - b_) / norm_;
 }
 
+// ---- CoordinateBall, Polytope, ExpressionSet ---------------------------------------------------
+
+CoordinateBall::CoordinateBall(std::vector<int> dims, Vector center, double radius, int state_dim,
+                               std::string_view what)
+    : dims_(std::move(dims)), center_(std::move(center)), radius_(radius), state_dim_(state_dim) {
+  require(!dims_.empty(), fmt::format("{}: dims must name at least one coordinate", what));
+  std::vector<bool> seen(static_cast<std::size_t>(std::max(state_dim_, 0)), false);
+  for (std::size_t k = 0; k < dims_.size(); ++k) {
+    const int i = dims_[k];
+    require(i >= 0 && i < state_dim_,
+            fmt::format("{}: dims[{}] = {} is not a state coordinate 1..{}", what, k + 1, i + 1, state_dim_));
+    require(!seen[static_cast<std::size_t>(i)], fmt::format("{}: dims names coordinate {} twice", what, i + 1));
+    seen[static_cast<std::size_t>(i)] = true;
+  }
+  require(center_.size() == static_cast<Eigen::Index>(dims_.size()),
+          fmt::format("{}: center has {} entries but dims names {} coordinates", what, center_.size(),
+                      dims_.size()));
+  require(center_.allFinite(), fmt::format("{}: center must be finite", what));
+  require(std::isfinite(radius) && radius > 0, fmt::format("{}: radius must be > 0 (got {})", what, radius));
+}
+
+bool CoordinateBall::contains(const Eigen::Ref<const Vector>& x) const {
+  DSRL_ASSERT(x.size() == state_dim_);
+  double sum = 0.0;
+  for (std::size_t k = 0; k < dims_.size(); ++k) {
+    const double d = x[dims_[k]] - center_[static_cast<Eigen::Index>(k)];
+    sum += d * d;
+  }
+  return sum <= radius_ * radius_;
+}
+
+double CoordinateBall::signed_distance(const Eigen::Ref<const Vector>& x) const {
+  DSRL_ASSERT(x.size() == state_dim_);
+  double sum = 0.0;
+  for (std::size_t k = 0; k < dims_.size(); ++k) {
+    const double d = x[dims_[k]] - center_[static_cast<Eigen::Index>(k)];
+    sum += d * d;
+  }
+  return std::sqrt(sum) - radius_;
+}
+
+Polytope::Polytope(Matrix A, Vector b, std::string_view what) : A_(std::move(A)), b_(std::move(b)) {
+  require(A_.rows() > 0 && A_.cols() > 0, fmt::format("{}: A must have at least one row and column", what));
+  require(b_.size() == A_.rows(),
+          fmt::format("{}: b has {} entries but A has {} rows", what, b_.size(), A_.rows()));
+  require(A_.allFinite(), fmt::format("{}: A must be finite", what));
+  require(b_.allFinite(), fmt::format("{}: b must be finite", what));
+  row_norms_ = A_.rowwise().norm();
+  for (Eigen::Index r = 0; r < A_.rows(); ++r) {
+    require(row_norms_[r] > 0.0, fmt::format("{}: row {} of A is zero", what, r + 1));
+    require(std::isfinite(row_norms_[r]),
+            fmt::format("{}: row {} of A is too large (its length overflows)", what, r + 1));
+  }
+}
+
+bool Polytope::contains(const Eigen::Ref<const Vector>& x) const {
+  DSRL_ASSERT(x.size() == A_.cols());
+  for (Eigen::Index r = 0; r < A_.rows(); ++r) {
+    if (!(A_.row(r).dot(x) <= b_[r])) return false;
+  }
+  return true;
+}
+
+double Polytope::signed_distance(const Eigen::Ref<const Vector>& x) const {
+  DSRL_ASSERT(x.size() == A_.cols());
+  double largest = -kInfinity;
+  for (Eigen::Index r = 0; r < A_.rows(); ++r) {
+    largest = std::max(largest, (A_.row(r).dot(x) - b_[r]) / row_norms_[r]);
+  }
+  return largest;
+}
+
+ExpressionSet::ExpressionSet(std::shared_ptr<const StatePredicate> predicate, std::string_view what)
+    : predicate_(std::move(predicate)) {
+  require(predicate_ != nullptr, fmt::format("{}: no predicate", what));
+  require(predicate_->dim() > 0, fmt::format("{}: the predicate takes no state", what));
+}
+
+bool ExpressionSet::contains(const Eigen::Ref<const Vector>& x) const {
+  DSRL_ASSERT(x.size() == dim());
+  return predicate_->value(x) <= 0.0;  // false for NaN
+}
+
+double ExpressionSet::signed_distance(const Eigen::Ref<const Vector>& x) const {
+  DSRL_ASSERT(x.size() == dim());
+  const double g = predicate_->value(x);
+  return std::isnan(g) ? kInfinity : g;
+}
+
 // ---- Region -----------------------------------------------------------------------------------
 
 Region::Region(Ball ball)
@@ -197,6 +337,17 @@ Region::Region(Box box) : shape_(std::move(box)), bounding_box_(std::get<Box>(sh
 
 Region::Region(HalfSpace space)
     : shape_(std::move(space)), bounding_box_(half_space_bounding_box(std::get<HalfSpace>(shape_))) {}
+
+Region::Region(CoordinateBall ball)
+    : shape_(std::move(ball)), bounding_box_(coordinate_ball_bounding_box(std::get<CoordinateBall>(shape_))) {}
+
+Region::Region(Polytope polytope)
+    : shape_(std::move(polytope)), bounding_box_(polytope_bounding_box(std::get<Polytope>(shape_))) {}
+
+Region::Region(ExpressionSet set)
+    : shape_(std::move(set)),
+      bounding_box_(Box::with_infinite_bounds(Vector::Constant(std::get<ExpressionSet>(shape_).dim(), -kInfinity),
+                                              Vector::Constant(std::get<ExpressionSet>(shape_).dim(), kInfinity))) {}
 
 Region::Region(std::vector<Region> members, Box bounding_box)
     : shape_(std::monostate{}), members_(std::move(members)), bounding_box_(std::move(bounding_box)) {}
@@ -225,6 +376,9 @@ std::string to_string(Region::Kind kind) {
     case Region::Kind::ball: return "ball";
     case Region::Kind::box: return "box";
     case Region::Kind::half_space: return "half-space";
+    case Region::Kind::coordinate_ball: return "ball over chosen coordinates";
+    case Region::Kind::polytope: return "polytope";
+    case Region::Kind::expression: return "expression set";
     case Region::Kind::set_union: return "union";
   }
   return "union";
@@ -235,6 +389,9 @@ Region::Kind Region::kind() const {
     case 1: return Kind::ball;
     case 2: return Kind::box;
     case 3: return Kind::half_space;
+    case 4: return Kind::coordinate_ball;
+    case 5: return Kind::polytope;
+    case 6: return Kind::expression;
     default: return Kind::set_union;
   }
 }
@@ -256,6 +413,28 @@ const HalfSpace& Region::half_space() const {
   return std::get<HalfSpace>(shape_);
 }
 
+const CoordinateBall& Region::coordinate_ball() const {
+  if (!is_coordinate_ball()) {
+    throw InvalidArgument(fmt::format("region: a {} is not a ball over chosen coordinates", to_string(kind())));
+  }
+  return std::get<CoordinateBall>(shape_);
+}
+
+const Polytope& Region::polytope() const {
+  if (!is_polytope()) throw InvalidArgument(fmt::format("region: a {} is not a polytope", to_string(kind())));
+  return std::get<Polytope>(shape_);
+}
+
+const ExpressionSet& Region::expression() const {
+  if (!is_expression()) throw InvalidArgument(fmt::format("region: a {} is not an expression set", to_string(kind())));
+  return std::get<ExpressionSet>(shape_);
+}
+
+bool Region::has_euclidean_distance() const {
+  const auto all = members();
+  return std::none_of(all.begin(), all.end(), [](const Region& m) { return m.is_expression(); });
+}
+
 std::span<const Region> Region::members() const {
   if (is_union()) return members_;
   return std::span<const Region>(this, 1);
@@ -275,6 +454,9 @@ bool Region::contains(const Eigen::Ref<const Vector>& x) const {
     case Kind::ball: return std::get<Ball>(shape_).contains(x);
     case Kind::box: return std::get<Box>(shape_).contains(x);
     case Kind::half_space: return std::get<HalfSpace>(shape_).contains(x);
+    case Kind::coordinate_ball: return std::get<CoordinateBall>(shape_).contains(x);
+    case Kind::polytope: return std::get<Polytope>(shape_).contains(x);
+    case Kind::expression: return std::get<ExpressionSet>(shape_).contains(x);
     case Kind::set_union: break;
   }
   return std::any_of(members_.begin(), members_.end(), [&](const Region& m) { return m.contains(x); });
@@ -293,7 +475,10 @@ double Region::distance(const Eigen::Ref<const Vector>& x) const {
       return std::max(0.0, (x - ball.center()).norm() - ball.radius());
     }
     case Kind::box: return std::get<Box>(shape_).distance(x);
-    case Kind::half_space: return std::max(0.0, std::get<HalfSpace>(shape_).signed_distance(x));
+    case Kind::half_space:
+    case Kind::coordinate_ball:
+    case Kind::polytope:
+    case Kind::expression: return std::max(0.0, signed_distance(x));
     case Kind::set_union: break;
   }
   double nearest = kInfinity;
@@ -318,6 +503,9 @@ double Region::signed_distance(const Eigen::Ref<const Vector>& x) const {
       return -depth;
     }
     case Kind::half_space: return std::get<HalfSpace>(shape_).signed_distance(x);
+    case Kind::coordinate_ball: return std::get<CoordinateBall>(shape_).signed_distance(x);
+    case Kind::polytope: return std::get<Polytope>(shape_).signed_distance(x);
+    case Kind::expression: return std::get<ExpressionSet>(shape_).signed_distance(x);
     case Kind::set_union: break;
   }
   double nearest = kInfinity;
@@ -335,23 +523,23 @@ double Region::max_distance_to_center(const Box& over) const {
   require(over.is_bounded(), "max_distance_to_center: the box must be bounded");
   require(over.dim() == dim(),
           fmt::format("max_distance_to_center: box has dimension {}, the set {}", over.dim(), dim()));
+  require(has_euclidean_distance(),
+          "max_distance_to_center: an expression set's d(s) = max(0, g(s)) has no bound over a box");
   if (has_center()) return max_distance_to_point(over, center_);
-  switch (kind()) {
-    case Kind::ball: break;  // has a centre
-    case Kind::box: return max_distance_to_box(std::get<Box>(shape_), over);
-    case Kind::half_space: return max_distance_to_half_space(std::get<HalfSpace>(shape_), over);
-    case Kind::set_union: break;
-  }
   double smallest = kInfinity;
-  for (const Region& member : members_) {
+  for (const Region& member : members()) {
     // A member's own d is its distance to the set, whether or not it has a centre.
     double far = 0.0;
-    if (member.is_ball()) {
-      far = std::max(0.0, max_distance_to_point(over, member.ball().center()) - member.ball().radius());
-    } else if (member.is_box()) {
-      far = max_distance_to_box(member.box(), over);
-    } else {
-      far = max_distance_to_half_space(member.half_space(), over);
+    switch (member.kind()) {
+      case Kind::ball:
+        far = std::max(0.0, max_distance_to_point(over, member.ball().center()) - member.ball().radius());
+        break;
+      case Kind::box: far = max_distance_to_box(member.box(), over); break;
+      case Kind::half_space: far = max_distance_to_half_space(member.half_space(), over); break;
+      case Kind::coordinate_ball: far = max_distance_to_coordinate_ball(member.coordinate_ball(), over); break;
+      case Kind::polytope: far = max_distance_to_polytope(member.polytope(), over); break;
+      case Kind::expression:
+      case Kind::set_union: DSRL_ASSERT(false); break;
     }
     smallest = std::min(smallest, far);
   }

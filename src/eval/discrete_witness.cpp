@@ -172,7 +172,8 @@ class Search {
   // True when the linear bound shows that no action sequence of `remaining` steps from x enters
   // the target. Always false for nonlinear plants (no bound).
   bool cannot_reach(const Eigen::Ref<const Vector>& x, int remaining) const {
-    if (!model_) return false;
+    // An expression set's g(x) is not a distance: no bound to prune by.
+    if (!model_ || !task_.target().has_euclidean_distance()) return false;
     for (int k = 1; k <= remaining; ++k) {
       // x_k lies within radius[k] of Ad^k x; the target is out of reach if it is farther away.
       if (task_.target().has_center()) {

@@ -60,6 +60,9 @@ std::string method_text(bool linear, const Region& target) {
     if (std::any_of(members.begin(), members.end(), [](const Region& m) { return m.is_half_space(); })) {
       text += "; a half-space target is a linear constraint, decided exactly";
     }
+    if (!target.has_euclidean_distance()) {
+      text += "; an expression set in the target is not convex, so no state is ruled out (hi = 1)";
+    }
     if (target.is_union()) text += "; a union target is ruled out only where every member is";
     return text;
   }
@@ -180,6 +183,7 @@ PointResult bracket_point(const task::Task& task, int deadline, const Vector& s0
           aims.begin() + static_cast<long>(i))
         continue;
       for (int member = 0; member < static_cast<int>(task.target().members().size()); ++member) {
+        if (task.target().members()[static_cast<std::size_t>(member)].is_expression()) continue;  // no convex aim
         seeds.emplace_back(aims[i], shooter.to_z(relaxation.seed(aims[i], member, *linear)));
       }
     }

@@ -25,10 +25,13 @@ constexpr double kInfinity = std::numeric_limits<double>::infinity();
 // centre, or, for a set without one, at least 20 % of its scale inside it).
 constexpr double kTargetDepth = 0.8;
 
-// A length scale of one ball, box or half-space, for margins and for normalising distances: the
+// A length scale of one set (not a union), for margins and for normalising distances: the
 // reach threshold of a set with a centre (a ball's radius, a bounded box's smallest half-width);
-// otherwise, and for a point-like box, the half-width of the task's observation box along what
-// the set bounds (the coordinates with a finite bound; the normal of a half-space). Always > 0.
+// a ball over chosen coordinates' radius; otherwise, and for a point-like box, the half-width of
+// the task's observation box along what the set bounds (the coordinates with a finite bound; the
+// normal of a half-space; for a polytope the narrowest of its rows and finite widths); for an
+// expression set, in g's units, a quarter of g's spread over the observation box's centre and
+// face centres (1 if g is constant there). Always > 0.
 double set_scale(const Region& member, const task::Task& task);
 
 // ---- relaxation (optimal_relaxation.cpp) ------------------------------------------------------

@@ -13,18 +13,24 @@ namespace dsrl::eval::detail {
 
 namespace {
 
-// The gap f(x) of one ball, box or half-space whose sublevel set {f <= threshold} is that set:
-// ||x - c||^2 <= r^2 for a ball, dist(x, box)^2 <= 0 for a box (infinite bounds clamp nothing),
-// dist(x, half-space)^2 <= 0 for a half-space. The aims of the seeds are gaps too: the squared
-// distance to the centre of a set that has one, else to the set shrunk by a margin.
+// The gap f(x) of one set whose sublevel set {f <= threshold} is that set: ||x_D - c||^2 <= r^2
+// for a ball (D all coordinates) or a ball over chosen coordinates D, dist(x, box)^2 <= 0 for a box
+// (infinite bounds clamp nothing), dist(x, half-space)^2 <= 0 for a half-space, and for a polytope
+// the mean over its rows of dist(x, row's half-space)^2 <= 0 (convex, zero exactly on the
+// polytope; the mean keeps its gradient's Lipschitz constant at most 2, as for the others). The
+// aims of the seeds are gaps too: the squared distance to the centre of a set that has one, else
+// to the set shrunk by a margin. An expression set has no convex gap (of() is not called on it).
 struct TargetGap {
-  enum class Shape { sphere, box, half_space };
+  enum class Shape { sphere, box, half_space, polytope };
   Shape shape = Shape::sphere;
-  Vector point;         // sphere: the centre
-  double radius2 = 0;   // sphere: the threshold r^2 (0 when aiming at the centre)
-  Vector low, high;     // box
-  Vector a;             // half-space a·x <= b
+  Vector point;           // sphere: the centre (on dims)
+  std::vector<int> dims;  // sphere: its coordinates; empty: all
+  double radius2 = 0;     // sphere: the threshold r^2 (0 when aiming at the centre)
+  Vector low, high;       // box
+  Vector a;               // half-space a·x <= b
   double b = 0, a_norm2 = 1;
+  Matrix A;               // polytope A x <= bs, rows scaled to unit length
+  Vector bs;
 
   static TargetGap of(const Region& set) {
     TargetGap gap;
@@ -32,6 +38,11 @@ struct TargetGap {
       case Region::Kind::ball:
         gap.point = set.ball().center();
         gap.radius2 = set.ball().radius() * set.ball().radius();
+        break;
+      case Region::Kind::coordinate_ball:
+        gap.point = set.coordinate_ball().center();
+        gap.dims = set.coordinate_ball().dims();
+        gap.radius2 = set.coordinate_ball().radius() * set.coordinate_ball().radius();
         break;
       case Region::Kind::box:
         gap.shape = Shape::box;
@@ -44,6 +55,14 @@ struct TargetGap {
         gap.b = set.half_space().b();
         gap.a_norm2 = gap.a.squaredNorm();
         break;
+      case Region::Kind::polytope: {
+        gap.shape = Shape::polytope;
+        const Vector norms = set.polytope().A().rowwise().norm();
+        gap.A = norms.cwiseInverse().asDiagonal() * set.polytope().A();
+        gap.bs = set.polytope().b().cwiseQuotient(norms);
+        break;
+      }
+      case Region::Kind::expression:
       case Region::Kind::set_union: DSRL_ASSERT(false);
     }
     return gap;
@@ -58,8 +77,12 @@ struct TargetGap {
       return gap;
     }
     gap = of(set);
-    if (gap.shape == Shape::half_space) {
+    if (gap.shape == Shape::sphere) {
+      gap.radius2 = 0.0;
+    } else if (gap.shape == Shape::half_space) {
       gap.b -= depth * std::sqrt(gap.a_norm2);
+    } else if (gap.shape == Shape::polytope) {
+      gap.bs.array() -= depth;
     } else {
       for (Eigen::Index i = 0; i < gap.low.size(); ++i) {
         const double low = gap.low[i] + depth, high = gap.high[i] - depth;
@@ -81,7 +104,18 @@ struct TargetGap {
       gradient = (2.0 * excess / a_norm2) * a;
       return excess * excess / a_norm2;
     }
-    if (shape == Shape::sphere) {
+    if (shape == Shape::polytope) {
+      const Vector excess = (A * x - bs).cwiseMax(0.0);
+      const double rows = static_cast<double>(A.rows());
+      gradient = (2.0 / rows) * (A.transpose() * excess);
+      return excess.squaredNorm() / rows;
+    }
+    if (shape == Shape::sphere && !dims.empty()) {
+      gradient = Vector::Zero(x.size());
+      for (std::size_t k = 0; k < dims.size(); ++k) {
+        gradient[dims[k]] = x[dims[k]] - point[static_cast<Eigen::Index>(k)];
+      }
+    } else if (shape == Shape::sphere) {
       gradient = x - point;
     } else {
       gradient = x - x.cwiseMax(low).cwiseMin(high);
@@ -199,6 +233,8 @@ int LinearRelaxation::first_unrefuted_step(int* iterations) const {
   // A union is ruled out at step k only if every member is.
   const std::span<const Region> members = task_.target().members();
   std::vector<TargetGap> gaps;
+  // An expression set is not convex in general: no step can be ruled out, which is sound.
+  if (!task_.target().has_euclidean_distance()) return 1;
   for (const Region& member : members) gaps.push_back(TargetGap::of(member));
   std::vector<Vector> warm(members.size(), 0.5 * (lo_ + hi_));
   for (int k = 1; k <= deadline_; ++k) {

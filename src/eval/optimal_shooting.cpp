@@ -17,9 +17,36 @@ constexpr double kUnsafeWeight = 10.0;
 constexpr double kLimitWeight = 10.0;
 constexpr double kStayWeight = 0.3;
 
-// Signed distance to a ball, box or half-space and its gradient in x (analytic for a ball and a
-// half-space, central differences for a box, whose signed distance is piecewise smooth).
+// Signed distance to one set and its gradient in x (analytic for a ball, a ball over chosen
+// coordinates, a half-space and a polytope (its largest row); central differences for a box, whose
+// signed distance is piecewise smooth, and for an expression set).
 double signed_distance(const Region& region, const Vector& x, Vector& gradient) {
+  if (region.is_coordinate_ball()) {
+    const CoordinateBall& ball = region.coordinate_ball();
+    const double norm = ball.signed_distance(x) + ball.radius();
+    gradient = Vector::Zero(x.size());
+    if (norm > 0.0) {
+      for (std::size_t k = 0; k < ball.dims().size(); ++k) {
+        const int i = ball.dims()[k];
+        gradient[i] = (x[i] - ball.center()[static_cast<Eigen::Index>(k)]) / norm;
+      }
+    }
+    return norm - ball.radius();
+  }
+  if (region.is_polytope()) {
+    const Polytope& p = region.polytope();
+    Eigen::Index row = 0;
+    double largest = -kInfinity;
+    for (Eigen::Index r = 0; r < p.A().rows(); ++r) {
+      const double d = (p.A().row(r).dot(x) - p.b()[r]) / p.A().row(r).norm();
+      if (d > largest) {
+        largest = d;
+        row = r;
+      }
+    }
+    gradient = p.A().row(row).transpose() / p.A().row(row).norm();
+    return largest;
+  }
   if (region.is_ball()) {
     const Vector diff = x - region.ball().center();
     const double norm = diff.norm();
@@ -54,6 +81,44 @@ double set_scale(const Region& member, const task::Task& task) {
   if (member.is_half_space()) {
     const Vector& a = member.half_space().a();
     return a.cwiseAbs().dot(half) / a.norm();
+  }
+  if (member.is_coordinate_ball()) return member.coordinate_ball().radius();
+  if (member.is_polytope()) {
+    // The narrowest of its rows' sizes as half-spaces and of its finite widths.
+    const Polytope& p = member.polytope();
+    double scale = kInfinity;
+    for (Eigen::Index r = 0; r < p.A().rows(); ++r) {
+      scale = std::min(scale, p.A().row(r).transpose().cwiseAbs().dot(half) / p.A().row(r).norm());
+    }
+    const Box& bounds = member.bounding_box();
+    for (int i = 0; i < bounds.dim(); ++i) {
+      const double width = 0.5 * (bounds.high()[i] - bounds.low()[i]);
+      if (std::isfinite(width) && width > 0.0) scale = std::min(scale, width);
+    }
+    return scale;
+  }
+  if (member.is_expression()) {
+    // g has its own units: a quarter of its spread over the observation box's centre and the
+    // centres of its faces (it only steers the search; witnesses are replayed).
+    const Box& box = task.observation_box();
+    Vector x = box.center();
+    double low = kInfinity, high = -kInfinity;
+    auto probe = [&] {
+      const double g = member.signed_distance(x);
+      if (!std::isfinite(g)) return;
+      low = std::min(low, g);
+      high = std::max(high, g);
+    };
+    probe();
+    for (int i = 0; i < box.dim(); ++i) {
+      for (double end : {box.low()[i], box.high()[i]}) {
+        x[i] = end;
+        probe();
+      }
+      x[i] = box.center()[i];
+    }
+    const double spread = 0.25 * (high - low);
+    return std::isfinite(spread) && spread > 0.0 ? spread : 1.0;
   }
   // A box with an infinite bound or no width somewhere (a ball's radius is > 0).
   const Box& box = member.box();

@@ -17,14 +17,12 @@ namespace dsrl::experiment {
 
 namespace fs = std::filesystem;
 
-std::vector<Point2> clip_half_plane(const PlotRect& view, double ax, double ay, double b) {
-  const std::vector<Point2> corners = {
-      {view.x_lo, view.y_lo}, {view.x_hi, view.y_lo}, {view.x_hi, view.y_hi}, {view.x_lo, view.y_hi}};
+std::vector<Point2> clip_polygon(const std::vector<Point2>& polygon, double ax, double ay, double b) {
   auto f = [&](const Point2& p) { return ax * p[0] + ay * p[1] - b; };
   std::vector<Point2> out;
-  for (std::size_t k = 0; k < corners.size(); ++k) {
-    const Point2& p = corners[k];
-    const Point2& q = corners[(k + 1) % corners.size()];
+  for (std::size_t k = 0; k < polygon.size(); ++k) {
+    const Point2& p = polygon[k];
+    const Point2& q = polygon[(k + 1) % polygon.size()];
     const double fp = f(p), fq = f(q);
     if (fp <= 0.0) out.push_back(p);
     if ((fp < 0.0 && fq > 0.0) || (fp > 0.0 && fq < 0.0)) {
@@ -35,6 +33,48 @@ std::vector<Point2> clip_half_plane(const PlotRect& view, double ax, double ay, 
   if (out.size() < 3) out.clear();
   return out;
 }
+
+std::vector<Point2> clip_half_plane(const PlotRect& view, double ax, double ay, double b) {
+  return clip_polygon({{view.x_lo, view.y_lo}, {view.x_hi, view.y_lo}, {view.x_hi, view.y_hi}, {view.x_lo, view.y_hi}},
+                      ax, ay, b);
+}
+
+namespace {
+
+PlaneShape rectangle_shape(double x0, double y0, double x1, double y1) {
+  PlaneShape s;
+  s.vertices = {{x0, y0}, {x1, y0}, {x1, y1}, {x0, y1}};
+  return s;
+}
+
+// Cells of a grid over view whose centres are in the set, merged along each row.
+std::vector<PlaneShape> sampled_shapes(const ExpressionSet& set, int i, int j, const PlotRect& view) {
+  std::vector<PlaneShape> out;
+  Vector x = Vector::Zero(set.dim());
+  const double dx = (view.x_hi - view.x_lo) / kExpressionGrid, dy = (view.y_hi - view.y_lo) / kExpressionGrid;
+  for (int row = 0; row < kExpressionGrid; ++row) {
+    x[j] = view.y_lo + (row + 0.5) * dy;
+    int start = -1;
+    for (int col = 0; col <= kExpressionGrid; ++col) {
+      bool in = false;
+      if (col < kExpressionGrid) {
+        x[i] = view.x_lo + (col + 0.5) * dx;
+        in = set.contains(x);
+      }
+      if (in && start < 0) start = col;
+      if (!in && start >= 0) {
+        PlaneShape s = rectangle_shape(view.x_lo + start * dx, view.y_lo + row * dy, view.x_lo + col * dx,
+                                       view.y_lo + (row + 1) * dy);
+        s.outline = false;
+        out.push_back(std::move(s));
+        start = -1;
+      }
+    }
+  }
+  return out;
+}
+
+}  // namespace
 
 std::vector<PlaneShape> plane_shapes(const Region& region, int i, int j, const PlotRect& view,
                                      bool* not_drawn) {
@@ -59,6 +99,48 @@ std::vector<PlaneShape> plane_shapes(const Region& region, int i, int j, const P
       PlaneShape s;
       s.vertices = {{x0, y0}, {x1, y0}, {x1, y1}, {x0, y1}};
       out.push_back(std::move(s));
+    } else if (m.is_coordinate_ball()) {
+      const CoordinateBall& ball = m.coordinate_ball();
+      std::optional<double> ci, cj;
+      for (std::size_t k = 0; k < ball.dims().size(); ++k) {
+        if (ball.dims()[k] == i) ci = ball.center()[static_cast<Eigen::Index>(k)];
+        if (ball.dims()[k] == j) cj = ball.center()[static_cast<Eigen::Index>(k)];
+      }
+      const double r = ball.radius();
+      if (!ci && !cj) {
+        if (not_drawn != nullptr) *not_drawn = true;
+        continue;
+      }
+      if (ci && cj) {
+        if (*ci + r < view.x_lo || *ci - r > view.x_hi || *cj + r < view.y_lo || *cj - r > view.y_hi) continue;
+        PlaneShape s;
+        s.kind = PlaneShape::Kind::ellipse;
+        s.center = {*ci, *cj};
+        s.width = s.height = 2.0 * r;
+        out.push_back(std::move(s));
+        continue;
+      }
+      const double x0 = ci ? std::max(*ci - r, view.x_lo) : view.x_lo, x1 = ci ? std::min(*ci + r, view.x_hi) : view.x_hi;
+      const double y0 = cj ? std::max(*cj - r, view.y_lo) : view.y_lo, y1 = cj ? std::min(*cj + r, view.y_hi) : view.y_hi;
+      if (x0 > x1 || y0 > y1) continue;
+      out.push_back(rectangle_shape(x0, y0, x1, y1));
+    } else if (m.is_polytope()) {
+      const Polytope& p = m.polytope();
+      if (!decided_by(m, std::array<int, 2>{i, j})) {
+        if (not_drawn != nullptr) *not_drawn = true;
+        continue;
+      }
+      PlaneShape s = rectangle_shape(view.x_lo, view.y_lo, view.x_hi, view.y_hi);
+      for (Eigen::Index r = 0; r < p.A().rows() && !s.vertices.empty(); ++r) {
+        s.vertices = clip_polygon(s.vertices, p.A()(r, i), p.A()(r, j), p.b()[r]);
+      }
+      if (!s.vertices.empty()) out.push_back(std::move(s));
+    } else if (m.is_expression()) {
+      if (!decided_by(m, std::array<int, 2>{i, j})) {
+        if (not_drawn != nullptr) *not_drawn = true;
+        continue;
+      }
+      for (PlaneShape& s : sampled_shapes(m.expression(), i, j, view)) out.push_back(std::move(s));
     } else {
       const HalfSpace& h = m.half_space();
       bool elsewhere = false;
@@ -98,6 +180,15 @@ bool decided_by(const Region& member, std::span<const int> coordinates) {
   for (int k = 0; k < member.dim(); ++k) {
     if (chosen[static_cast<std::size_t>(k)]) continue;
     if (member.is_ball()) return false;
+    if (member.is_coordinate_ball()) {
+      const auto& dims = member.coordinate_ball().dims();
+      if (std::find(dims.begin(), dims.end(), k) != dims.end()) return false;
+    }
+    if (member.is_polytope() && (member.polytope().A().col(k).array() != 0.0).any()) return false;
+    if (member.is_expression()) {
+      const auto& used = member.expression().predicate().coordinates();
+      if (std::find(used.begin(), used.end(), k) != used.end()) return false;
+    }
     if (member.is_half_space() && member.half_space().a()[k] != 0.0) return false;
     if (member.is_box() && (std::isfinite(member.box().low()[k]) || std::isfinite(member.box().high()[k])))
       return false;
@@ -142,8 +233,9 @@ std::string rectangle(double x0, double y0, double x1, double y1, bool is_target
 
 std::string shape_object(const PlaneShape& s, bool is_target, bool exact) {
   const char* colour = colour_of(is_target);
-  const std::string style = fmt::format("fc rgb '{}' {} border lc rgb '{}'{} back clip\n", colour, fill(is_target, exact),
-                                        colour, exact ? "" : " dt 2");
+  const std::string border =
+      s.outline ? fmt::format("border lc rgb '{}'{}", colour, exact ? "" : " dt 2") : std::string("noborder");
+  const std::string style = fmt::format("fc rgb '{}' {} {} back clip\n", colour, fill(is_target, exact), border);
   if (s.kind == PlaneShape::Kind::ellipse) {
     return fmt::format("set object ellipse center {},{} size {},{} units xy {}", real(s.center[0]),
                        real(s.center[1]), real(s.width), real(s.height), style);
@@ -375,7 +467,7 @@ TrajectoryPlot plot_trajectories(const std::string& csv, const TrajectoryPlotOpt
     const int i = dims[0] - 1, j = dims[1] - 1;
     const PlotRect view{range[i][0], range[i][1], range[j][0], range[j][1]};
     const std::array<int, 2> plane{i, j};
-    std::vector<std::string> not_drawn, outside;
+    std::vector<std::string> not_drawn, outside, sampled;
     std::string objects;
     Drawn phase_drawn;
     for (const NamedSet& set : sets) {
@@ -386,6 +478,7 @@ TrajectoryPlot plot_trajectories(const std::string& csv, const TrajectoryPlotOpt
         const bool exact = decided_by(members[m], plane);
         for (const PlaneShape& s : shapes) objects += shape_object(s, set.is_target, exact);
         if (!shapes.empty()) phase_drawn.add(set.is_target, exact);
+        if (!shapes.empty() && members[m].is_expression()) sampled.push_back(member_name(set, m));
         if (projects_onto_plane) {
           not_drawn.push_back(member_name(set, m));
         } else if (shapes.empty()) {
@@ -393,7 +486,7 @@ TrajectoryPlot plot_trajectories(const std::string& csv, const TrajectoryPlotOpt
         }
       }
     }
-    const double caption_room = outside.empty() && not_drawn.empty() ? 0.0 : 0.05;
+    const double caption_room = outside.empty() && not_drawn.empty() && sampled.empty() ? 0.0 : 0.05;
     gp += "reset\nset datafile missing 'nan'\nset grid back lc rgb '#dddddd'\n";
     gp += fmt::format("set terminal pngcairo size 900,640 font 'Sans,10'\nset output {}\n", quoted(stem + "-phase.png"));
     gp += "set multiplot\n";
@@ -408,6 +501,8 @@ TrajectoryPlot plot_trajectories(const std::string& csv, const TrajectoryPlotOpt
     if (!outside.empty()) caption.push_back(fmt::format("outside this view: {}", fmt::join(outside, ", ")));
     if (!not_drawn.empty())
       caption.push_back(fmt::format("not drawn (decided by other coordinates too): {}", fmt::join(not_drawn, ", ")));
+    if (!sampled.empty())
+      caption.push_back(fmt::format("sampled on a {0} x {0} grid: {1}", kExpressionGrid, fmt::join(sampled, ", ")));
     if (!caption.empty())
       gp += fmt::format("set label {} at screen 0.10, screen 0.025 left font 'Sans,9'\n",
                         quoted(fmt::format("{}", fmt::join(caption, "; "))));

@@ -4,6 +4,9 @@
 #include <fmt/format.h>
 #include <muParser.h>
 
+#include <algorithm>
+#include <mutex>
+
 #include "dsrl/core/error.h"
 #include "dsrl/plant/plant.h"
 
@@ -20,7 +23,84 @@ std::string known_symbols(const mu::Parser& parser) {
   return fmt::format("{}; functions {}", variables, functions);
 }
 
+// A muparser parser of one expression whose variables x1..xn read from x.
+struct StateParser {
+  std::vector<double> x;
+  mu::Parser parser;
+
+  StateParser(const std::string& text, int state_dim) : x(static_cast<std::size_t>(state_dim), 0.0) {
+    for (std::size_t j = 0; j < x.size(); ++j) parser.DefineVar(fmt::format("x{}", j + 1), &x[j]);
+    parser.SetExpr(text);
+    parser.Eval();
+  }
+};
+
+class MuparserPredicate final : public StatePredicate {
+ public:
+  MuparserPredicate(const std::string& text, int state_dim, std::string_view what)
+      : text_(text), dim_(state_dim) {
+    std::unique_ptr<StateParser> first;
+    try {
+      first = std::make_unique<StateParser>(text, state_dim);
+    } catch (const mu::Parser::exception_type& e) {
+      std::string message = fmt::format("{}: expr '{}': {}", what, text, e.GetMsg());
+      if (e.GetCode() == mu::ecUNASSIGNABLE_TOKEN) {
+        mu::Parser names;
+        std::vector<double> x(static_cast<std::size_t>(state_dim), 0.0);
+        for (std::size_t j = 0; j < x.size(); ++j) names.DefineVar(fmt::format("x{}", j + 1), &x[j]);
+        message += fmt::format(" (known symbols: {}; constants _pi, _e)", known_symbols(names));
+      }
+      throw InvalidArgument(message);
+    }
+    int results = 0;
+    first->parser.Eval(results);
+    require(results == 1, fmt::format("{}: expr '{}' gives {} values; a set needs one expression", what,
+                                      text, results));
+    for (const auto& [name, address] : first->parser.GetUsedVar()) {
+      coordinates_.push_back(std::stoi(name.substr(1)) - 1);
+    }
+    std::sort(coordinates_.begin(), coordinates_.end());
+    pool_.push_back(std::move(first));
+  }
+
+  int dim() const override { return dim_; }
+  const std::string& text() const override { return text_; }
+  const std::vector<int>& coordinates() const override { return coordinates_; }
+
+  double value(const Eigen::Ref<const Vector>& x) const override {
+    DSRL_ASSERT(x.size() == dim_);
+    std::unique_ptr<StateParser> parser;
+    {
+      const std::lock_guard<std::mutex> lock(mutex_);
+      if (!pool_.empty()) {
+        parser = std::move(pool_.back());
+        pool_.pop_back();
+      }
+    }
+    // The text parsed once already, so a parser made for another thread cannot throw.
+    if (!parser) parser = std::make_unique<StateParser>(text_, dim_);
+    for (Eigen::Index i = 0; i < x.size(); ++i) parser->x[static_cast<std::size_t>(i)] = x[i];
+    const double g = parser->parser.Eval();
+    const std::lock_guard<std::mutex> lock(mutex_);
+    pool_.push_back(std::move(parser));
+    return g;
+  }
+
+ private:
+  std::string text_;
+  int dim_;
+  std::vector<int> coordinates_;
+  mutable std::mutex mutex_;
+  mutable std::vector<std::unique_ptr<StateParser>> pool_;
+};
+
 }  // namespace
+
+std::shared_ptr<const StatePredicate> parse_state_predicate(const std::string& text, int state_dim,
+                                                            std::string_view what) {
+  require(state_dim >= 1, fmt::format("{}: the state has no coordinates", what));
+  return std::make_shared<MuparserPredicate>(text, state_dim, what);
+}
 
 struct ExpressionOdePlant::Evaluator {
   // muparser binds variables by address: the parsers read x and u from these buffers.

@@ -28,7 +28,9 @@ std::vector<Vector> probe_points(const Box& box);
 
 /// A region measured in the scaled metric |(x - y) / h| (entry by entry): signed_distance is the
 /// signed distance from x to the set in that metric, positive outside and negative inside, as
-/// Region::signed_distance is in the Euclidean one (a ball becomes an axis-aligned ellipsoid; for
+/// Region::signed_distance is in the Euclidean one (a ball becomes an axis-aligned ellipsoid, and
+/// so does a ball over chosen coordinates in those coordinates; a polytope's rows are scaled and it
+/// keeps Polytope::signed_distance's form; an expression set keeps g(x), which has no metric; for
 /// a union, the smallest over its members). Storage is sized on construction; signed_distance
 /// does not allocate.
 class ScaledRegion {
@@ -40,8 +42,12 @@ class ScaledRegion {
  private:
   struct Member {
     Region::Kind kind;
-    Vector center, semi_axes;  // ball: the ellipsoid in scaled coordinates
+    Vector center, semi_axes;  // ball, ball over dims: the ellipsoid in scaled coordinates
+    std::vector<int> dims;     // ball over dims: its coordinates
+    mutable Vector offset_on_dims;  // ball over dims: scratch
     std::optional<Box> box;
+    std::optional<Polytope> polytope;         // scaled rows a_i * h
+    std::optional<ExpressionSet> expression;  // evaluated on x itself
     Vector normal;             // half-space a * h
     double offset = 0.0;       // half-space b
     double normal_norm = 1.0;

@@ -106,6 +106,9 @@ class DistanceReward final : public Reward {
   DistanceReward(const task::Task& task, const RewardParameters& p)
       : unsafe_(task.unsafe()), weight_(p.unsafe_weight), margin_(p.unsafe_margin) {
     rule_.enabled = p.termination_penalty;
+    require(task.target().has_euclidean_distance(),
+            "reward 'distance': the target has an expression set, whose d(s) = max(0, g(s)) has no "
+            "floor over the reward box (use ds, ds-pac, pbrs, episodic or stl)");
     rule_.floor = -task.target().max_distance_to_center(reward_box(task)) -
                   weight_ * margin_ * static_cast<double>(unsafe_.size());
   }

@@ -122,6 +122,24 @@ ScaledRegion::ScaledRegion(const Region& region, const Vector& h) : h_(h) {
         m.offset = r.half_space().b();
         m.normal_norm = m.normal.norm();
         break;
+      case Region::Kind::coordinate_ball: {
+        const CoordinateBall& ball = r.coordinate_ball();
+        m.dims = ball.dims();
+        const auto k = static_cast<Eigen::Index>(m.dims.size());
+        m.center.resize(k);
+        m.semi_axes.resize(k);
+        m.offset_on_dims.resize(k);
+        for (Eigen::Index q = 0; q < k; ++q) {
+          const double scale = h[m.dims[static_cast<std::size_t>(q)]];
+          m.center[q] = ball.center()[q] / scale;
+          m.semi_axes[q] = ball.radius() / scale;
+        }
+        break;
+      }
+      case Region::Kind::polytope:
+        m.polytope.emplace(r.polytope().A() * h.asDiagonal(), r.polytope().b(), "scaled polytope");
+        break;
+      case Region::Kind::expression: m.expression.emplace(r.expression()); break;
       case Region::Kind::set_union: DSRL_ASSERT(false); break;
     }
     members_.push_back(std::move(m));
@@ -156,6 +174,15 @@ double ScaledRegion::signed_distance(const Eigen::Ref<const Vector>& x) const {
         break;
       }
       case Region::Kind::half_space: d = (m.normal.dot(z_) - m.offset) / m.normal_norm; break;
+      case Region::Kind::coordinate_ball:
+        for (std::size_t q = 0; q < m.dims.size(); ++q) {
+          const auto e = static_cast<Eigen::Index>(q);
+          m.offset_on_dims[e] = z_[m.dims[q]] - m.center[e];
+        }
+        d = ellipsoid_signed_distance(m.offset_on_dims, m.semi_axes);
+        break;
+      case Region::Kind::polytope: d = m.polytope->signed_distance(z_); break;
+      case Region::Kind::expression: d = m.expression->signed_distance(x); break;
       case Region::Kind::set_union: DSRL_ASSERT(false); break;
     }
     nearest = std::min(nearest, d);

@@ -52,11 +52,12 @@ std::string offset(int index, double center) {
                     : fmt::format("(x{} + {})", index + 1, number(-center));
 }
 
-std::string distance_expression(const Vector& center) {
+// ||x_D - c|| over the coordinates `dims` (0-based; none: all of them, in order).
+std::string distance_expression(const Vector& center, const std::vector<int>& dims = {}) {
   std::string sum;
   for (Eigen::Index i = 0; i < center.size(); ++i) {
     if (i > 0) sum += " + ";
-    sum += offset(static_cast<int>(i), center[i]) + "^2";
+    sum += offset(dims.empty() ? static_cast<int>(i) : dims[static_cast<std::size_t>(i)], center[i]) + "^2";
   }
   return fmt::format("sqrt({})", sum);
 }
@@ -93,7 +94,7 @@ std::string box_comparisons(const Box& box, bool inside) {
   return text;
 }
 
-// "s is in the set" (inside) or "s is outside it" for one ball, box or half-space.
+// "s is in the set" (inside) or "s is outside it" for one set that is not a union.
 std::string member_condition(const Region& set, bool inside) {
   switch (set.kind()) {
     case Region::Kind::ball:
@@ -103,6 +104,24 @@ std::string member_condition(const Region& set, bool inside) {
     case Region::Kind::half_space:
       return fmt::format("{} {} {}", linear_expression(set.half_space().a()), inside ? "<=" : ">",
                          number(set.half_space().b()));
+    case Region::Kind::coordinate_ball: {
+      const CoordinateBall& ball = set.coordinate_ball();
+      return fmt::format("{} {} {}", distance_expression(ball.center(), ball.dims()), inside ? "<=" : ">",
+                         number(ball.radius()));
+    }
+    case Region::Kind::polytope: {
+      // Every row holds (inside), or some row fails (outside).
+      const Polytope& p = set.polytope();
+      std::string text;
+      for (Eigen::Index r = 0; r < p.A().rows(); ++r) {
+        if (r > 0) text += inside ? " & " : " | ";
+        text += fmt::format("{} {} {}", linear_expression(p.A().row(r).transpose()), inside ? "<=" : ">",
+                            number(p.b()[r]));
+      }
+      return text;
+    }
+    case Region::Kind::expression:
+      return fmt::format("({}) {} 0", set.expression().text(), inside ? "<=" : ">");
     case Region::Kind::set_union: break;
   }
   DSRL_ASSERT(false);

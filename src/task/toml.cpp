@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <cmath>
 #include <fstream>
+#include <limits>
 #include <set>
 #include <sstream>
 #include <toml++/toml.h>
@@ -141,17 +142,22 @@ class Reader {
     return Box(std::move(low), std::move(high), field);
   }
 
-  // A target or unsafe set: a ball, a box (bounds may be infinite) or a half-space a·x <= b.
-  Region region(const toml::table& table, const std::string& field) const {
+  // A target or unsafe set of states in n dimensions: a ball (over all coordinates or the chosen
+  // `dims`), a box (bounds may be infinite), a half-space a·x <= b, a polytope A x <= b or an
+  // expression set expr <= 0. A form is told by its own keys (b belongs to two forms).
+  Region region(const toml::table& table, const std::string& field, int n) const {
     struct Form {
       const char* name;
-      std::set<std::string> keys;
+      std::set<std::string> own, keys;
     };
-    const std::vector<Form> forms = {
-        {"ball", {"center", "radius"}}, {"box", {"low", "high"}}, {"half-space", {"a", "b"}}};
+    const std::vector<Form> forms = {{"ball", {"center", "radius", "dims"}, {"center", "radius", "dims"}},
+                                     {"box", {"low", "high"}, {"low", "high"}},
+                                     {"half-space", {"a"}, {"a", "b"}},
+                                     {"polytope", {"A"}, {"A", "b"}},
+                                     {"expression set", {"expr"}, {"expr"}}};
     std::vector<const Form*> given;
     for (const Form& form : forms) {
-      if (std::any_of(form.keys.begin(), form.keys.end(), [&](const std::string& k) { return table.contains(k); })) {
+      if (std::any_of(form.own.begin(), form.own.end(), [&](const std::string& k) { return table.contains(k); })) {
         given.push_back(&form);
       }
     }
@@ -160,16 +166,29 @@ class Reader {
                               given[0]->name, given[1]->name));
     }
     if (given.empty()) {
-      fail(field, "needs center and radius (a ball), low and high (a box) or a and b (a half-space a·x <= b)");
+      fail(field, "needs center and radius (a ball; dims for chosen coordinates), low and high (a box), "
+                  "a and b (a half-space a·x <= b), A and b (a polytope A x <= b) or expr (the set expr <= 0)");
     }
     const std::string form = given.front()->name;
     check_keys(table, field, given.front()->keys);
     if (form == "ball") {
-      return Region(Ball(vector(table, "center", field + ".center"),
-                         number(table, "radius", field + ".radius"), field));
+      Vector center = vector(table, "center", field + ".center");
+      const double radius = number(table, "radius", field + ".radius");
+      if (!table.contains("dims")) return Region(Ball(std::move(center), radius, field));
+      return Region(CoordinateBall(indices(table, "dims", field + ".dims"), std::move(center), radius, n, field));
     }
     if (form == "half-space") {
       return Region(HalfSpace(vector(table, "a", field + ".a"), number(table, "b", field + ".b"), field));
+    }
+    if (form == "polytope") {
+      Matrix A = matrix(table, "A", field + ".A");
+      if (A.cols() != n) fail(field + ".A", fmt::format("has {} columns but the state has {} coordinates", A.cols(), n));
+      Vector b = vector(table, "b", field + ".b");
+      if (b.size() != A.rows()) fail(field + ".b", fmt::format("has {} entries but {}.A has {} rows", b.size(), field, A.rows()));
+      return Region(Polytope(std::move(A), std::move(b), field));
+    }
+    if (form == "expression set") {
+      return Region(ExpressionSet(plant::parse_state_predicate(string(table, "expr", field + ".expr"), n, field), field));
     }
     auto [low, high] = bounds(table, field, false, "");
     if (!low.array().isFinite().any() && !high.array().isFinite().any()) {
@@ -178,17 +197,35 @@ class Reader {
     return Region(Box::with_infinite_bounds(std::move(low), std::move(high), field));
   }
 
+  // 1-based whole numbers, returned 0-based.
+  std::vector<int> indices(const toml::table& parent, const std::string& key, const std::string& field) const {
+    const toml::node* node = parent.get(key);
+    if (node == nullptr) fail(field, "is missing");
+    if (!node->is_array() || node->as_array()->empty()) fail(field, "must be a non-empty array of state indices (1-based)");
+    std::vector<int> out;
+    for (std::size_t i = 0; i < node->as_array()->size(); ++i) {
+      const toml::node& item = (*node->as_array())[i];
+      if (!item.is_integer()) fail(fmt::format("{}[{}]", field, i + 1), "must be a whole number");
+      const long long index = *item.value<long long>();
+      if (index < 1 || index > std::numeric_limits<int>::max()) {
+        fail(fmt::format("{}[{}]", field, i + 1), fmt::format("must be a state index >= 1 (got {})", index));
+      }
+      out.push_back(static_cast<int>(index) - 1);
+    }
+    return out;
+  }
+
   // [target] (one set) or [[target]] tables (their union).
-  Region target(const toml::table& root) const {
+  Region target(const toml::table& root, int n) const {
     const toml::node* node = root.get("target");
     if (node == nullptr) fail("target", "is missing");
-    if (node->is_table()) return region(*node->as_table(), "target");
+    if (node->is_table()) return region(*node->as_table(), "target", n);
     if (!node->is_array_of_tables()) {
       fail("target", "must be a [target] table or [[target]] tables (a union of sets)");
     }
     std::vector<Region> members;
     for (std::size_t i = 0; i < node->as_array()->size(); ++i) {
-      members.push_back(region(*(*node->as_array())[i].as_table(), fmt::format("target[{}]", i + 1)));
+      members.push_back(region(*(*node->as_array())[i].as_table(), fmt::format("target[{}]", i + 1), n));
     }
     for (std::size_t i = 1; i < members.size(); ++i) {
       if (members[i].dim() != members[0].dim()) {
@@ -297,8 +334,8 @@ std::string matrix_text(const Matrix& m) {
   return fmt::format("[{}]", fmt::join(rows, ", "));
 }
 
-// One ball, box or half-space under a [header] line. Infinite bounds print as inf / -inf, which
-// TOML reads back.
+// One set (not a union) under a [header] line. Infinite bounds print as inf / -inf, which TOML
+// reads back.
 void write_member(std::ostringstream& out, std::string_view header, const Region& set) {
   out << "\n" << header << "\n";
   switch (set.kind()) {
@@ -314,6 +351,19 @@ void write_member(std::ostringstream& out, std::string_view header, const Region
       out << "a = " << vector_text(set.half_space().a()) << "\n";
       out << "b = " << number_text(set.half_space().b()) << "\n";
       return;
+    case Region::Kind::coordinate_ball: {
+      std::vector<int> dims;
+      for (int i : set.coordinate_ball().dims()) dims.push_back(i + 1);
+      out << "dims = [" << fmt::format("{}", fmt::join(dims, ", ")) << "]\n";
+      out << "center = " << vector_text(set.coordinate_ball().center()) << "\n";
+      out << "radius = " << number_text(set.coordinate_ball().radius()) << "\n";
+      return;
+    }
+    case Region::Kind::polytope:
+      out << "A = " << matrix_text(set.polytope().A()) << "\n";
+      out << "b = " << vector_text(set.polytope().b()) << "\n";
+      return;
+    case Region::Kind::expression: out << "expr = " << quoted(set.expression().text()) << "\n"; return;
     case Region::Kind::set_union: break;
   }
   DSRL_ASSERT(false);
@@ -372,11 +422,12 @@ Task read_task(const toml::table& root, const Reader& in) {
   }
 
   d.initial = in.box(in.table(root, "initial", "initial"), "initial", "initial states are drawn from this box");
-  d.target = in.target(root);
+  const int n = d.plant->state_dim();
+  d.target = in.target(root, n);
   if (const toml::node* unsafe = root.get("unsafe")) {
     if (!unsafe->is_array_of_tables()) in.fail("unsafe", "must be written as [[unsafe]] tables");
     for (std::size_t i = 0; i < unsafe->as_array()->size(); ++i) {
-      d.unsafe.push_back(in.region(*(*unsafe->as_array())[i].as_table(), fmt::format("unsafe[{}]", i + 1)));
+      d.unsafe.push_back(in.region(*(*unsafe->as_array())[i].as_table(), fmt::format("unsafe[{}]", i + 1), n));
     }
   }
   if (root.contains("limits")) {

@@ -367,7 +367,13 @@ class Certifier {
 
   // The symbol that moves the piece most towards the target's reference point.
   int split_symbol(const Piece& p, const Zonotope& z) const {
-    Vector v = z.center - task_.target().bounding_box().center();
+    // Towards the middle of the target's bounds; along an unbounded coordinate, no pull.
+    const Box& bounds = task_.target().bounding_box();
+    Vector v = Vector::Zero(z.center.size());
+    for (Eigen::Index i = 0; i < v.size(); ++i) {
+      const double middle = 0.5 * (bounds.low()[i] + bounds.high()[i]);
+      if (std::isfinite(middle)) v[i] = z.center[i] - middle;
+    }
     if (v.norm() == 0.0) v = Vector::Ones(v.size());
     v.normalize();
     int best = -1;

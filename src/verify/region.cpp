@@ -67,7 +67,7 @@ Relation relate_ball(const Ball& ball, const Zonotope& z, const Vector& lo, cons
   return Relation::unknown;
 }
 
-[[maybe_unused]] Relation relate_half_space(const Vector& a, double b, const Zonotope& z) {
+Relation relate_half_space(const Vector& a, double b, const Zonotope& z) {
   // a.x over z: a.c +- (sum_j |a.g_j| + |a|.box), exact for the zonotope.
   const double mid = a.dot(z.center);
   double spread = a.cwiseAbs().dot(z.box);
@@ -79,6 +79,36 @@ Relation relate_ball(const Ball& ball, const Zonotope& z, const Vector& lo, cons
   return Relation::unknown;
 }
 
+// The zonotope's shadow on the ball's coordinates, related exactly as a ball's.
+Relation relate_coordinate_ball(const CoordinateBall& ball, const Zonotope& z, const Vector& lo, const Vector& hi) {
+  const auto k = static_cast<Eigen::Index>(ball.dims().size());
+  Zonotope shadow;
+  shadow.center.resize(k);
+  shadow.generators.resize(k, z.generators.cols());
+  shadow.box.resize(k);
+  Vector shadow_lo(k), shadow_hi(k);
+  for (Eigen::Index q = 0; q < k; ++q) {
+    const int i = ball.dims()[static_cast<std::size_t>(q)];
+    shadow.center[q] = z.center[i];
+    shadow.generators.row(q) = z.generators.row(i);
+    shadow.box[q] = z.box[i];
+    shadow_lo[q] = lo[i];
+    shadow_hi[q] = hi[i];
+  }
+  return relate_ball(Ball(ball.center(), ball.radius()), shadow, shadow_lo, shadow_hi);
+}
+
+// Inside every row's half-space: inside; outside one of them: disjoint.
+Relation relate_polytope(const Polytope& p, const Zonotope& z) {
+  bool inside = true;
+  for (Eigen::Index r = 0; r < p.A().rows(); ++r) {
+    const Relation row = relate_half_space(p.A().row(r).transpose(), p.b()[r], z);
+    if (row == Relation::disjoint) return Relation::disjoint;
+    if (row != Relation::inside) inside = false;
+  }
+  return inside ? Relation::inside : Relation::unknown;
+}
+
 template <class R>
 Relation relate_region(const R& region, const Zonotope& z, const Vector& lo, const Vector& hi) {
   if (region.is_ball()) return relate_ball(region.ball(), z, lo, hi);
@@ -87,11 +117,18 @@ Relation relate_region(const R& region, const Zonotope& z, const Vector& lo, con
                   r.box();
                   r.is_half_space();
                   r.half_space().a();
+                  r.is_coordinate_ball();
+                  r.is_polytope();
+                  r.is_expression();
                   r.members();
                 }) {
     if (region.is_box()) return relate_box_hull(region.box(), lo, hi);
     if (region.is_half_space())
       return relate_half_space(region.half_space().a(), region.half_space().b(), z);
+    if (region.is_coordinate_ball()) return relate_coordinate_ball(region.coordinate_ball(), z, lo, hi);
+    if (region.is_polytope()) return relate_polytope(region.polytope(), z);
+    // g(x) <= 0 has no enclosure over a zonotope here: never decided, which is sound.
+    if (region.is_expression()) return Relation::unknown;
     bool disjoint = true;
     for (const R& member : region.members()) {
       const Relation r = relate_region(member, z, lo, hi);

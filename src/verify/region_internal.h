@@ -7,7 +7,10 @@
 // Region is written against its public API. A region is a ball (exact tests on the zonotope) or,
 // today, a box (exact tests on the hull). Where Region also offers is_box/box, is_half_space/
 // half_space and members (unbounded boxes, half-spaces and unions), relate() uses them: exact tests
-// for boxes and half-spaces, and for a union "inside some member" / "disjoint from every member".
+// for boxes and half-spaces, a ball over chosen coordinates tested as a ball on the zonotope's
+// shadow there, a polytope inside when inside every row and disjoint when outside one, an
+// expression set never decided (unknown), and for a union "inside some member" / "disjoint from
+// every member".
 
 #include <Eigen/Core>
 #include <utility>

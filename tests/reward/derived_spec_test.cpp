@@ -1,5 +1,6 @@
 // The derived STL spec of every kind of set agrees with membership: on a trace that stays at x,
 // its robustness is positive exactly when x is in the target and outside every unsafe set.
+#include <fmt/format.h>
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -9,6 +10,7 @@
 
 #include "dsrl/core/random.h"
 #include "dsrl/core/sets.h"
+#include "dsrl/plant/plant.h"
 #include "dsrl/spec/evaluate.h"
 #include "dsrl/spec/parser.h"
 #include "dsrl/task/task.h"
@@ -18,10 +20,48 @@ namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
-// A ball, a box whose bounds are each dropped with probability 0.3 (at least one kept), or a
-// half-space, near the origin in `dim` dimensions.
+// A number as the spec and muparser both read it, negatives in parentheses.
+std::string term(double value) { return value < 0 ? fmt::format("({})", value) : fmt::format("{}", value); }
+
+// A ball, a box whose bounds are each dropped with probability 0.3 (at least one kept), a
+// half-space, a ball over chosen coordinates, a polytope or an expression set (a weighted
+// quadratic or sup-norm level set, written as text), near the origin in `dim` dimensions.
 Region random_member(Rng& rng, int dim) {
-  switch (rng.uniform_index(3)) {
+  switch (rng.uniform_index(6)) {
+    case 3: {
+      std::vector<int> dims;
+      for (int i = 0; i < dim; ++i) {
+        if (rng.uniform() < 0.6) dims.push_back(i);
+      }
+      if (dims.empty()) dims.push_back(dim - 1);
+      Vector c(static_cast<Eigen::Index>(dims.size()));
+      for (Eigen::Index k = 0; k < c.size(); ++k) c[k] = rng.uniform(-1.5, 1.5);
+      return Region(CoordinateBall(dims, c, rng.uniform(0.3, 1.5), dim));
+    }
+    case 4: {
+      const int rows = 1 + static_cast<int>(rng.uniform_index(4));
+      Matrix A(rows, dim);
+      Vector b(rows);
+      for (int r = 0; r < rows; ++r) {
+        for (int i = 0; i < dim; ++i) A(r, i) = rng.uniform() < 0.2 ? 0.0 : rng.uniform(-2, 2);
+        if (A.row(r).norm() == 0) A(r, 0) = 1;
+        b[r] = rng.uniform(-0.5, 1.5);
+      }
+      return Region(Polytope(A, b));
+    }
+    case 5: {
+      std::vector<std::string> parts;
+      const bool quadratic = rng.uniform() < 0.5;
+      for (int i = 0; i < dim; ++i) {
+        const std::string offset = fmt::format("(x{} - {})", i + 1, term(rng.uniform(-1.5, 1.5)));
+        parts.push_back(quadratic ? fmt::format("{}*{}^2", rng.uniform(0.2, 2), offset)
+                                  : fmt::format("{}*abs({})", rng.uniform(0.2, 2), offset));
+      }
+      std::string g = parts.front();
+      for (std::size_t k = 1; k < parts.size(); ++k) g = quadratic ? g + " + " + parts[k] : fmt::format("max({}, {})", g, parts[k]);
+      const std::string text = fmt::format("{} - {}", g, rng.uniform(0.1, 1.5));
+      return Region(ExpressionSet(plant::parse_state_predicate(text, dim, "expr")));
+    }
     case 0: {
       Vector c(dim);
       for (int i = 0; i < dim; ++i) c[i] = rng.uniform(-1.5, 1.5);

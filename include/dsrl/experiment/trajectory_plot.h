@@ -34,26 +34,39 @@ struct PlaneShape {
   Point2 center{};               ///< ellipse: the centre
   double width = 0.0, height = 0.0;  ///< ellipse: the axes' full lengths (a ball: 2r and 2r)
   std::vector<Point2> vertices;  ///< polygon: counter-clockwise, not closed
+  /// False for the cells of a sampled set (an expression set), whose edges are not the set's.
+  bool outline = true;
 };
+
+/// Rows and columns of the grid an expression set is sampled on in a plane.
+constexpr int kExpressionGrid = 200;
 
 /// The projection of `region` onto state coordinates (i, j), 0-based, within `view`: a ball is a
 /// disc (an ellipse of 2r by 2r), a box a rectangle clipped to view, a half-space whose normal
-/// lies in the (i, j) plane the half-plane clipped to view; nothing for a member outside the view.
-/// A half-space that also depends on other coordinates projects onto the whole plane: it gives
-/// no shape, and *not_drawn (if given) is set.
+/// lies in the (i, j) plane the half-plane clipped to view; a ball over chosen coordinates a disc
+/// when i and j are both among them and a strip when one is; a polytope whose rows involve only
+/// i and j the polygon they cut from view; an expression set of x_i and x_j alone the cells of a
+/// kExpressionGrid x kExpressionGrid sample of view whose centres are in it (rows merged; no
+/// outline); nothing for a member outside the view. A half-space, a polytope or an expression set
+/// that also depends on other coordinates, and a ball over coordinates that include neither i nor
+/// j, give no shape, and *not_drawn (if given) is set.
 std::vector<PlaneShape> plane_shapes(const Region& region, int i, int j, const PlotRect& view,
                                      bool* not_drawn = nullptr);
 
 /// The part of `view` where ax * x + ay * y <= b, counter-clockwise (empty if there is none).
 std::vector<Point2> clip_half_plane(const PlotRect& view, double ax, double ay, double b);
+/// The part of a convex polygon (counter-clockwise) where ax * x + ay * y <= b (empty if there is
+/// none).
+std::vector<Point2> clip_polygon(const std::vector<Point2>& polygon, double ax, double ay, double b);
 
 /// The extent of `region` along state coordinate i, per member of a union: [lo, hi], infinite
 /// where the set is unbounded; none for a member that spans the whole axis.
 std::vector<std::array<double, 2>> coordinate_bands(const Region& region, int i);
 
-/// Whether membership in `member` (a ball, box or half-space, not a union) is decided by the
-/// given state coordinates (0-based) alone: a box unbounded in every other coordinate, a ball
-/// over no other coordinate, a half-space whose normal has no other component.
+/// Whether membership in `member` (not a union) is decided by the given state coordinates
+/// (0-based) alone: a box unbounded in every other coordinate, a ball (over all or chosen
+/// coordinates) over no other coordinate, a half-space whose normal and a polytope whose rows have
+/// no other component, an expression set that uses no other coordinate.
 /// @throws InvalidArgument if member is a union or a coordinate is out of range.
 bool decided_by(const Region& member, std::span<const int> coordinates);
 

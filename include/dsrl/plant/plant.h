@@ -166,4 +166,13 @@ class ChainPlant final : public Plant {
   int length_;
 };
 
+/// The predicate g of a set {x : g(x) <= 0} written as a muparser expression of x1..x_state_dim
+/// (the syntax of ODE right-hand sides). The result may be shared between threads: each
+/// evaluation takes a parser of its own from a small pool.
+/// @throws InvalidArgument naming `what`, the text and muparser's message if the text does not
+/// parse, uses a symbol other than x1..x_state_dim and muparser's functions and constants, or
+/// gives more than one value (a comma list).
+std::shared_ptr<const StatePredicate> parse_state_predicate(const std::string& text, int state_dim,
+                                                            std::string_view what);
+
 }  // namespace dsrl::plant
