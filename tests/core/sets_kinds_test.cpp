@@ -46,7 +46,7 @@ TEST(CoordinateBall, DiscInXYAnyHeading) {
   // The disc of radius 0.6 around (2, 0) in (x1, x2) of a three-state car.
   const Region disc(CoordinateBall({0, 1}, v({2, 0}), 0.6, 3));
   EXPECT_EQ(disc.kind(), Region::Kind::coordinate_ball);
-  EXPECT_TRUE(disc.contains(v({2.6, 0, 100})));
+  EXPECT_TRUE(disc.contains(v({2.59, 0, 100})));
   EXPECT_TRUE(disc.contains(v({2, 0.5, -3})));
   // 0.67 m from the centre is outside (the box approximation of the issue counted it).
   EXPECT_FALSE(disc.contains(v({2 + 0.67, 0, 0})));

@@ -225,6 +225,49 @@ TEST(OptimalSets, UnboundedUnsafeBoxIsAvoided) {
   expect_statuses(r, reachable, safe, 0.2);
 }
 
+TEST(OptimalSets, PolytopeTargetClosesTheBracket) {
+  // The polytope -0.5 <= x <= 0.5 (two rows) by T = 3: iff x0 <= 3.5, as for the ball; the
+  // relaxation's mean squared row excess decides it.
+  const Matrix A = (Matrix(2, 1) << 1, -1).finished();
+  const task::Task t = integrator_with(Region(Polytope(A, v({0.5, 0.5}))), {}, 3);
+  const OptimalResult r = bracket(t, 200, 13);
+  auto reachable = [](const Vector& x0, double m) { return x0[0] <= 3.5 - m; };
+  expect_statuses(r, reachable, reachable, 1e-6);
+  EXPECT_DOUBLE_EQ(r.p_star_lo, r.p_star_hi);
+}
+
+TEST(OptimalSets, ExpressionTargetIsNeverRuledOut) {
+  // x^2 - 0.25 <= 0 is the same set, but an expression is not convex to the relaxation: the
+  // upper bound stays 1 (sound), and the witness search still finds the reachable states.
+  const task::Task t = integrator_with(Region(ExpressionSet(plant::parse_state_predicate("x1^2 - 0.25", 1, "target"))), {}, 3);
+  const OptimalResult r = bracket(t, 200, 14);
+  auto reachable = [](const Vector&, double) { return true; };
+  auto safe = [](const Vector& x0, double m) { return x0[0] <= 3.5 - m; };
+  expect_statuses(r, reachable, safe, 1e-6);
+  EXPECT_DOUBLE_EQ(r.p_star_hi, 1.0);
+  EXPECT_NE(r.method.find("expression"), std::string::npos);
+}
+
+TEST(OptimalSets, BallOverChosenCoordinatesInThePlane) {
+  // x_{k+1} = x_k + u_k in the plane, x0 in [0, 5]^2, T = 2, target |x1 - 7| <= 1.5 with any x2
+  // (a ball over x1 only): reachable iff x01 + 2 >= 5.5, probability 1.5/5 = 0.3; unsafe a disc of
+  // radius 0.5 over (x1, x2) far from every path's need.
+  task::TaskDefinition d;
+  d.name = "planar-strip";
+  d.plant = std::make_unique<plant::LinearPlant>(Matrix::Zero(2, 2), Matrix::Identity(2, 2), 1.0,
+                                                 plant::LinearPlant::Time::continuous);
+  d.actions = task::ActionSpace::box(v({-1, -1}), v({1, 1}));
+  d.initial = Box(v({0, 0}), v({5, 5}));
+  d.target = Region(CoordinateBall({0}, v({7}), 1.5, 2));
+  d.unsafe = {Region(CoordinateBall({0, 1}, v({-5, -5}), 0.5, 2))};
+  d.deadline = 2;
+  const task::Task t(std::move(d));
+  const OptimalResult r = bracket(t, 300, 15);
+  auto reachable = [](const Vector& x0, double m) { return x0[0] >= 3.5 + m; };
+  expect_statuses(r, reachable, reachable, 1e-4);
+  EXPECT_DOUBLE_EQ(r.p_star_lo, r.p_star_hi);
+}
+
 TEST(OptimalSets, PlanarHalfSpaceAndBallUnion) {
   // x_{k+1} = x_k + u_k in the plane, u in [-1, 1]^2, x0 in [0, 5]^2, T = 2: x_2 ranges over
   // the box x0 + [-2, 2]^2. Target: x1 + x2 <= -1 (reachable iff x01 + x02 <= 3: probability

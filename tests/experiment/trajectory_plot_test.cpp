@@ -2,9 +2,12 @@
 // hand, and the figures gnuplot draws from a trajectories file.
 
 #include "dsrl/experiment/trajectory_plot.h"
+#include "dsrl/plant/plant.h"
 
 #include <fmt/format.h>
 #include <gtest/gtest.h>
+
+#include <numbers>
 
 #include <fstream>
 #include <iterator>
@@ -63,6 +66,65 @@ TEST(PlaneShapes, BallsAreDiscsBoxesAndHalfPlanesAreClippedPolygons) {
   EXPECT_TRUE(plane_shapes(Region(HalfSpace(make_vector({0, 0, 1}), 0)), 0, 1, view, &not_drawn).empty());
   EXPECT_TRUE(not_drawn);
   EXPECT_TRUE(plane_shapes(Region(Ball(make_vector({5, 5, 0}), 0.5)), 0, 1, view).empty());  // outside
+}
+
+TEST(PlaneShapes, TheNewSetKindsAreDrawnWhereThePlaneDecidesThem) {
+  const PlotRect view{-2, 2, -2, 2};
+  // A disc over (x1, x2) of a three-state task; over x1 alone a strip; over x3 not drawn.
+  const std::vector<PlaneShape> disc = plane_shapes(Region(CoordinateBall({0, 1}, make_vector({0, 1}), 0.5, 3)), 0, 1, view);
+  ASSERT_EQ(disc.size(), 1u);
+  EXPECT_EQ(disc[0].kind, PlaneShape::Kind::ellipse);
+  EXPECT_EQ(disc[0].center, (Point2{0, 1}));
+  const std::vector<PlaneShape> strip = plane_shapes(Region(CoordinateBall({0}, make_vector({1}), 0.5, 3)), 0, 1, view);
+  ASSERT_EQ(strip.size(), 1u);
+  EXPECT_EQ(strip[0].vertices, (std::vector<Point2>{{0.5, -2}, {1.5, -2}, {1.5, 2}, {0.5, 2}}));
+  bool not_drawn = false;
+  EXPECT_TRUE(plane_shapes(Region(CoordinateBall({2}, make_vector({1}), 0.5, 3)), 0, 1, view, &not_drawn).empty());
+  EXPECT_TRUE(not_drawn);
+  // The triangle x1 >= 0, x2 >= 0, x1 + x2 <= 1.
+  const Matrix A = (Matrix(3, 3) << -1, 0, 0, 0, -1, 0, 1, 1, 0).finished();
+  const std::vector<PlaneShape> triangle = plane_shapes(Region(Polytope(A, make_vector({0, 0, 1}))), 0, 1, view);
+  ASSERT_EQ(triangle.size(), 1u);
+  ASSERT_EQ(triangle[0].vertices.size(), 3u);
+  for (const Point2& p : triangle[0].vertices) {
+    EXPECT_GE(p[0], -1e-12);
+    EXPECT_GE(p[1], -1e-12);
+    EXPECT_LE(p[0] + p[1], 1 + 1e-12);
+  }
+  not_drawn = false;
+  const Matrix B = (Matrix(1, 3) << 1, 0, 1).finished();
+  EXPECT_TRUE(plane_shapes(Region(Polytope(B, make_vector({0}))), 0, 1, view, &not_drawn).empty());
+  EXPECT_TRUE(not_drawn);
+  // An expression of x1, x2: cells whose centres are inside, each inside the disc's bounding box.
+  const Region round(ExpressionSet(plant::parse_state_predicate("x1^2 + x2^2 - 1", 3, "expr")));
+  const std::vector<PlaneShape> cells = plane_shapes(round, 0, 1, view);
+  ASSERT_FALSE(cells.empty());
+  double area = 0;
+  for (const PlaneShape& c : cells) {
+    EXPECT_FALSE(c.outline);
+    area += (c.vertices[1][0] - c.vertices[0][0]) * (c.vertices[2][1] - c.vertices[1][1]);
+  }
+  EXPECT_NEAR(area, std::numbers::pi, 0.05);  // the unit disc, sampled on a 200 x 200 grid of 4 x 4
+  not_drawn = false;
+  EXPECT_TRUE(plane_shapes(Region(ExpressionSet(plant::parse_state_predicate("x3 - 1", 3, "expr"))), 0, 1, view,
+                           &not_drawn)
+                  .empty());
+  EXPECT_TRUE(not_drawn);
+}
+
+TEST(DecidedBy, TheNewSetKinds) {
+  const std::array<int, 1> x1{0};
+  const std::array<int, 2> x1x2{0, 1};
+  const Region disc(CoordinateBall({1, 0}, make_vector({0, 0}), 1, 3));
+  EXPECT_FALSE(decided_by(disc, x1));
+  EXPECT_TRUE(decided_by(disc, x1x2));
+  const Region slab(Polytope((Matrix(2, 3) << 1, 0, 0, -1, 0, 0).finished(), make_vector({1, 1})));
+  EXPECT_TRUE(decided_by(slab, x1));
+  const Region tilted(Polytope((Matrix(1, 3) << 1, 0, 1).finished(), make_vector({1})));
+  EXPECT_FALSE(decided_by(tilted, x1x2));
+  const Region of_x2(ExpressionSet(plant::parse_state_predicate("abs(x2) - 1", 3, "expr")));
+  EXPECT_FALSE(decided_by(of_x2, x1));
+  EXPECT_TRUE(decided_by(of_x2, x1x2));
 }
 
 TEST(DecidedBy, OnlyWhenNoOtherCoordinateMatters) {

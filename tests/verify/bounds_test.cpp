@@ -181,8 +181,11 @@ TEST(Zonotope, MapsAndReductionsContainTheImages) {
 
 TEST(Regions, RelationsHoldForEverySampledPoint) {
   Rng rng(11);
-  const std::vector<Region> regions = {Region(Ball(make_vector({0, 0, 0}), 1.5)),
-                                       Region(Box(make_vector({-1, -2, -1}), make_vector({1, 0.5, 2})))};
+  const std::vector<Region> regions = {
+      Region(Ball(make_vector({0, 0, 0}), 1.5)), Region(Box(make_vector({-1, -2, -1}), make_vector({1, 0.5, 2}))),
+      // A disc over (x3, x1), any x2, and a polytope: relations on them must hold as well.
+      Region(CoordinateBall({2, 0}, make_vector({0.2, -0.1}), 1.2, 3)),
+      Region(Polytope((Matrix(3, 3) << 1, 1, 0, -1, 0, 0.5, 0, -1, -1).finished(), make_vector({1, 1, 1.5})))};
   int inside = 0, disjoint = 0;
   for (int trial = 0; trial < 400; ++trial) {
     const Zonotope z = random_zonotope(rng, 3, 4, trial % 3 == 0 ? 0.05 : 0.4);
@@ -200,8 +203,8 @@ TEST(Regions, RelationsHoldForEverySampledPoint) {
       }
     }
   }
-  EXPECT_GT(inside, 20);
-  EXPECT_GT(disjoint, 20);
+  EXPECT_GT(inside, 40);
+  EXPECT_GT(disjoint, 40);
 }
 
 TEST(Regions, LinearisedDistanceBoundsTheNorm) {
