@@ -116,7 +116,7 @@ Box polytope_bounding_box(const Polytope& set) {
     low = low.cwiseMax(row.low());
     high = high.cwiseMin(row.high());
   }
-  // An empty polytope (crossed bounds) keeps the box of its first row's bound.
+  // An empty polytope whose axis-aligned rows cross gets a box of zero width there.
   high = high.cwiseMax(low);
   return Box::with_infinite_bounds(low, high);
 }
@@ -253,24 +253,27 @@ CoordinateBall::CoordinateBall(std::vector<int> dims, Vector center, double radi
   require(std::isfinite(radius) && radius > 0, fmt::format("{}: radius must be > 0 (got {})", what, radius));
 }
 
-bool CoordinateBall::contains(const Eigen::Ref<const Vector>& x) const {
-  DSRL_ASSERT(x.size() == state_dim_);
+namespace {
+
+// ||x_D - c||^2 of a ball over chosen coordinates.
+double squared_offset(const CoordinateBall& ball, const Eigen::Ref<const Vector>& x) {
+  DSRL_ASSERT(x.size() == ball.dim());
   double sum = 0.0;
-  for (std::size_t k = 0; k < dims_.size(); ++k) {
-    const double d = x[dims_[k]] - center_[static_cast<Eigen::Index>(k)];
+  for (std::size_t k = 0; k < ball.dims().size(); ++k) {
+    const double d = x[ball.dims()[k]] - ball.center()[static_cast<Eigen::Index>(k)];
     sum += d * d;
   }
-  return sum <= radius_ * radius_;
+  return sum;
+}
+
+}  // namespace
+
+bool CoordinateBall::contains(const Eigen::Ref<const Vector>& x) const {
+  return squared_offset(*this, x) <= radius_ * radius_;
 }
 
 double CoordinateBall::signed_distance(const Eigen::Ref<const Vector>& x) const {
-  DSRL_ASSERT(x.size() == state_dim_);
-  double sum = 0.0;
-  for (std::size_t k = 0; k < dims_.size(); ++k) {
-    const double d = x[dims_[k]] - center_[static_cast<Eigen::Index>(k)];
-    sum += d * d;
-  }
-  return std::sqrt(sum) - radius_;
+  return std::sqrt(squared_offset(*this, x)) - radius_;
 }
 
 Polytope::Polytope(Matrix A, Vector b, std::string_view what) : A_(std::move(A)), b_(std::move(b)) {
@@ -396,39 +399,27 @@ Region::Kind Region::kind() const {
   }
 }
 
-const Ball& Region::ball() const {
-  if (!is_ball()) throw InvalidArgument(fmt::format("region: a {} is not a ball", to_string(kind())));
-  return std::get<Ball>(shape_);
-}
+namespace {
 
-const Box& Region::box() const {
-  if (!is_box()) throw InvalidArgument(fmt::format("region: a {} is not a box", to_string(kind())));
-  return std::get<Box>(shape_);
-}
-
-const HalfSpace& Region::half_space() const {
-  if (!is_half_space()) {
-    throw InvalidArgument(fmt::format("region: a {} is not a half-space", to_string(kind())));
+// The shape held, or a one-line error naming what the region is instead.
+template <class T, class Shape>
+const T& shape_as(const Shape& shape, Region::Kind kind, const char* name) {
+  if (!std::holds_alternative<T>(shape)) {
+    throw InvalidArgument(fmt::format("region: a {} is not a {}", to_string(kind), name));
   }
-  return std::get<HalfSpace>(shape_);
+  return std::get<T>(shape);
 }
 
+}  // namespace
+
+const Ball& Region::ball() const { return shape_as<Ball>(shape_, kind(), "ball"); }
+const Box& Region::box() const { return shape_as<Box>(shape_, kind(), "box"); }
+const HalfSpace& Region::half_space() const { return shape_as<HalfSpace>(shape_, kind(), "half-space"); }
 const CoordinateBall& Region::coordinate_ball() const {
-  if (!is_coordinate_ball()) {
-    throw InvalidArgument(fmt::format("region: a {} is not a ball over chosen coordinates", to_string(kind())));
-  }
-  return std::get<CoordinateBall>(shape_);
+  return shape_as<CoordinateBall>(shape_, kind(), "ball over chosen coordinates");
 }
-
-const Polytope& Region::polytope() const {
-  if (!is_polytope()) throw InvalidArgument(fmt::format("region: a {} is not a polytope", to_string(kind())));
-  return std::get<Polytope>(shape_);
-}
-
-const ExpressionSet& Region::expression() const {
-  if (!is_expression()) throw InvalidArgument(fmt::format("region: a {} is not an expression set", to_string(kind())));
-  return std::get<ExpressionSet>(shape_);
-}
+const Polytope& Region::polytope() const { return shape_as<Polytope>(shape_, kind(), "polytope"); }
+const ExpressionSet& Region::expression() const { return shape_as<ExpressionSet>(shape_, kind(), "expression set"); }
 
 bool Region::has_euclidean_distance() const {
   const auto all = members();
