@@ -284,8 +284,17 @@ Vector reference_point(const Region& target, const Vector& x) {
       best = x - std::max(0.0, h.signed_distance(x)) / h.a().norm() * h.a();
     } else if (member.has_center()) {
       best = member.center();
-    } else {
+    } else if (member.is_box()) {
       best = x.cwiseMax(member.box().low()).cwiseMin(member.box().high());
+    } else {
+      // A polytope, a ball over some coordinates or an expression set: the middle of its bounds
+      // where they are finite, no pull along the others.
+      const Box& bounds = member.bounding_box();
+      best = x;
+      for (Eigen::Index i = 0; i < x.size(); ++i) {
+        const double middle = 0.5 * (bounds.low()[i] + bounds.high()[i]);
+        if (std::isfinite(middle)) best[i] = middle;
+      }
     }
   }
   return best;
