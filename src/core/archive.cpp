@@ -110,6 +110,21 @@ std::string input_file_problem(const std::string& path, std::string_view what) {
   return fmt::format("{} '{}' cannot be read ({})", what, path, std::strerror(error));
 }
 
+std::string input_directory_problem(const std::string& path, std::string_view what) {
+  namespace fs = std::filesystem;
+  std::error_code ignored;
+  const fs::file_type type = fs::status(path, ignored).type();
+  if (type == fs::file_type::not_found) return fmt::format("{} '{}' does not exist", what, path);
+  if (type != fs::file_type::directory && type != fs::file_type::none)
+    return fmt::format("{} '{}' is not a directory", what, path);
+  if (::access(path.c_str(), R_OK | X_OK) != 0) {
+    const int error = errno;
+    if (error == EACCES || error == EPERM) return fmt::format("{} '{}': permission denied", what, path);
+    return fmt::format("{} '{}' cannot be read ({})", what, path, std::strerror(error));
+  }
+  return "";
+}
+
 std::string read_text_file(const std::string& path, std::string_view what) {
   if (std::string problem = input_file_problem(path, what); !problem.empty()) throw Error(problem);
   std::ifstream in(path, std::ios::binary);

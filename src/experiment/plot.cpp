@@ -45,7 +45,8 @@ std::vector<std::string> find_runs(const std::vector<std::string>& dirs) {
     runs.insert(runs.end(), found.begin(), found.end());
   };
   for (const std::string& d : dirs) {
-    require(fs::is_directory(d), fmt::format("plot: '{}' is not a directory", d));
+    const std::string problem = input_directory_problem(d, "plot: directory");
+    require(problem.empty(), problem);
     if (is_run(d)) {
       runs.push_back(d);
     } else if (fs::is_directory(fs::path(d) / "runs")) {

@@ -249,7 +249,9 @@ Grid expand_grid(std::string_view text, std::string_view source) {
   return grid;
 }
 
-Grid read_grid_file(const std::string& path) { return expand_grid(read_text_file(path), path); }
+Grid read_grid_file(const std::string& path) {
+  return expand_grid(read_text_file(path, "grid file"), path);
+}
 
 // ---- configs as JSON -----------------------------------------------------------------------------
 
@@ -306,6 +308,8 @@ const SweepEntry& Sweep::entry(std::size_t index) const {
 
 Sweep Sweep::open(const std::string& dir) {
   const std::string path = (fs::path(dir) / "manifest.jsonl").string();
+  if (std::string problem = input_directory_problem(dir, "sweep directory"); !problem.empty())
+    throw Error(problem);
   if (!fs::is_regular_file(path))
     throw Error(fmt::format("{}: no manifest.jsonl (plan the sweep with dsrl sweep plan)", dir));
   const std::string text = read_text_file(path);

@@ -310,7 +310,7 @@ RunConfig from_toml(std::string_view text, std::string_view source, const RunCon
 }
 
 RunConfig read_config_file(const std::string& path, const RunConfig& base) {
-  return from_toml(read_text_file(path), path, base);
+  return from_toml(read_text_file(path, "config file"), path, base);
 }
 
 void set_field(RunConfig& config, std::string_view name, std::string_view toml_value) {

@@ -61,6 +61,8 @@ void RunDirectory::write_config(const RunConfig& config) const {
 }
 
 RunConfig RunDirectory::read_config() const {
+  if (std::string problem = input_directory_problem(path_, "run directory"); !problem.empty())
+    throw Error(problem);
   if (!has_config())
     throw Error(fmt::format("{}: no config.toml (is it a run directory of dsrl train?)", path_));
   return read_config_file(config_path());

@@ -3,6 +3,7 @@
 
 #include <gtest/gtest.h>
 
+#include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
 
@@ -100,9 +101,28 @@ TEST(CliCore, BadInputsFailWithOneLineNamingTheProblem) {
   std::ofstream(dir + "/radius.toml") << "name = \"x\"\ndt = 0.1\ndeadline = 5\n[plant]\ntype = \"linear\"\n"
                                          "A = [[0]]\nB = [[1]]\n[actions]\nlow = [-1]\nhigh = [1]\n"
                                          "[initial]\nlow = [0]\nhigh = [1]\n[target]\ncenter = [0]\nradius = -2\n";
+  std::filesystem::create_directory(dir + "/folder.toml");
+  // A unicycle with a right-hand side left out.
+  std::ofstream(dir + "/two-rhs.toml") << "name = \"u\"\ndt = 0.1\ndeadline = 5\n[plant]\ntype = \"ode\"\n"
+                                          "rhs = [\"cos(x3)\", \"sin(x3)\"]\n[actions]\nlow = [-1]\nhigh = [1]\n"
+                                          "[initial]\nlow = [0, 0, 0]\nhigh = [0, 0, 0]\n[target]\n"
+                                          "center = [1, 0, 0]\nradius = 0.2\n";
   const std::vector<BadCommand> cases = {
       {"rollout --task nosuchtask", "unknown task 'nosuchtask'"},
-      {"rollout --task " + dir + "/missing.toml", "cannot read task file"},
+      {"rollout --task " + dir + "/missing.toml", "task file '" + dir + "/missing.toml' does not exist"},
+      {"task show " + dir + "/folder.toml", "task file '" + dir + "/folder.toml' is a directory"},
+      {"task show " + dir + "/two-rhs.toml", "two-rhs.toml: plant.rhs has 2 entries but the state has 3"},
+      {"stl eval --formula 'F[0,1](x1 > 0)' --trace " + dir + "/missing.csv",
+       "trace file '" + dir + "/missing.csv' does not exist"},
+      {"stl eval --formula 'F[0,1](x1 > 0)' --trace " + dir, "trace file '" + dir + "' is a directory"},
+      {"eval --controller " + dir + "/missing.onnx --task dcmotor", "ONNX file '" + dir + "/missing.onnx' does not exist"},
+      {"plot --trajectories " + dir + "/missing.csv", "trajectories file '" + dir + "/missing.csv' does not exist"},
+      {"train --config " + dir + "/missing.toml --out " + dir + "/run", "config file '" + dir + "/missing.toml' does not exist"},
+      {"eval --run " + dir + "/norun", "run directory '" + dir + "/norun' does not exist"},
+      {"eval --run " + dir + "/radius.toml", "run directory '" + dir + "/radius.toml' is not a directory"},
+      {"sweep collect " + dir + "/nosweep", "sweep directory '" + dir + "/nosweep' does not exist"},
+      {"sweep plan " + dir + "/nogrid.toml --out " + dir + "/sweep", "grid file '" + dir + "/nogrid.toml' does not exist"},
+      {"plot " + dir + "/norun", "directory '" + dir + "/norun' does not exist"},
       {"rollout --task " + dir + "/syntax.toml", "syntax.toml:2"},
       {"task show " + dir + "/radius.toml", "target: radius must be > 0"},
       {"rollout --task dcmotor --reward fast", "unknown reward 'fast'"},

@@ -83,7 +83,7 @@ TEST(StlCli, BadInputsFailWithOneLine) {
   }
   const CommandResult missing = run_dsrl("stl eval --formula 'x1 > 0' --trace " + dir + "/none.csv");
   EXPECT_NE(missing.exit_code, 0);
-  EXPECT_NE(missing.err.find("cannot read trace file"), std::string::npos) << missing.err;
+  EXPECT_NE(missing.err.find("trace file '" + dir + "/none.csv' does not exist"), std::string::npos) << missing.err;
 }
 
 // RTAMT's req/gnt trace from its step 1 on (semantics_test.cpp):

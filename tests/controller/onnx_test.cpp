@@ -260,7 +260,7 @@ TEST(OnnxImport, BadFilesGiveOneLineErrorsNamingTheNode) {
     testing::write_text(path, "");
     EXPECT_EQ(read_error(path), path + ": not an ONNX model (truncated, or not a protobuf file)");
   }
-  EXPECT_EQ(read_error(dir.file("missing.onnx")), dir.file("missing.onnx") + ": cannot open the file");
+  EXPECT_EQ(read_error(dir.file("missing.onnx")), "ONNX file '" + dir.file("missing.onnx") + "' does not exist");
   {
     onnx::ModelProto model = small_model();
     onnx::AttributeProto* a = model.mutable_graph()->mutable_node(0)->add_attribute();

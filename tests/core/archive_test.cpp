@@ -4,6 +4,7 @@
 #include "dsrl/core/archive.h"
 
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <filesystem>
 #include <fstream>
@@ -86,6 +87,47 @@ TEST(ArchiveFile, FramesChecksAndRejects) {
             std::string::npos);
   EXPECT_THROW(read_archive_file(dir + "/missing", "DSRLTEST", 3), Error);
   EXPECT_FALSE(std::filesystem::exists(path + ".tmp"));
+}
+
+// A path that cannot be opened for reading because of its permissions: a file with none (as a
+// user other than root), or a write-only procfs file (also as root); "" if there is none here.
+std::string unreadable_path(const std::string& dir) {
+  if (::geteuid() != 0) {
+    const std::string path = dir + "/secret";
+    std::ofstream(path) << "x";
+    std::filesystem::permissions(path, std::filesystem::perms::none);
+    return path;
+  }
+  const std::string proc = "/proc/sys/vm/compact_memory";
+  return ::access(proc.c_str(), F_OK) == 0 && ::access(proc.c_str(), R_OK) != 0 ? proc : "";
+}
+
+TEST(InputFile, SaysWhyItCannotBeRead) {
+  const std::string dir = testing::make_temp_dir();
+  std::ofstream(dir + "/here.toml") << "x";
+  EXPECT_EQ(input_file_problem(dir + "/here.toml", "task file"), "");
+  EXPECT_EQ(input_file_problem(dir + "/dubns.toml", "task file"),
+            "task file '" + dir + "/dubns.toml' does not exist");
+  EXPECT_EQ(input_file_problem(dir + "/here.toml/x", "task file"),
+            "task file '" + dir + "/here.toml/x' does not exist");
+  EXPECT_EQ(input_file_problem(dir, "trace file"), "trace file '" + dir + "' is a directory");
+  EXPECT_EQ(message_of([&] { read_text_file(dir + "/none.csv", "trace file"); }),
+            "trace file '" + dir + "/none.csv' does not exist");
+  EXPECT_EQ(read_text_file(dir + "/here.toml"), "x");
+  const std::string secret = unreadable_path(dir);
+  if (secret.empty()) GTEST_SKIP() << "no file here that permissions keep from root";
+  EXPECT_EQ(input_file_problem(secret, "task file"), "task file '" + secret + "': permission denied");
+  EXPECT_EQ(message_of([&] { read_text_file(secret); }), "file '" + secret + "': permission denied");
+}
+
+TEST(InputDirectory, SaysWhyItCannotBeRead) {
+  const std::string dir = testing::make_temp_dir();
+  std::ofstream(dir + "/file") << "x";
+  EXPECT_EQ(input_directory_problem(dir, "run directory"), "");
+  EXPECT_EQ(input_directory_problem(dir + "/R", "run directory"),
+            "run directory '" + dir + "/R' does not exist");
+  EXPECT_EQ(input_directory_problem(dir + "/file", "run directory"),
+            "run directory '" + dir + "/file' is not a directory");
 }
 
 }  // namespace

@@ -140,7 +140,7 @@ TEST(TrajectoryCsv, BadFilesGiveOneLineNamingTheFileAndLine) {
     read_trajectories_csv("/nonexistent/t.csv");
     ADD_FAILURE();
   } catch (const ParseError& e) {
-    EXPECT_EQ(std::string(e.what()), "/nonexistent/t.csv: cannot open the file");
+    EXPECT_EQ(std::string(e.what()), "trajectories file '/nonexistent/t.csv' does not exist");
   }
 }
 

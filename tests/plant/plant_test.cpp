@@ -122,6 +122,19 @@ TEST(ExpressionOdePlant, HarmonicOscillatorMatchesClosedForm) {
   EXPECT_NEAR(x[1], -std::sin(1.0), 1e-9);
 }
 
+TEST(ExpressionOdePlant, StepsPlantsWithMoreStatesThanAStackBuffer) {
+  // x_i' = -x_i: one RK4 step of h = 0.1 multiplies each state by 1 - h + h^2/2 - h^3/6 + h^4/24.
+  for (int n : {16, 17, 40}) {
+    std::vector<std::string> rhs;
+    for (int i = 1; i <= n; ++i) rhs.push_back("-x" + std::to_string(i));
+    const ExpressionOdePlant plant(rhs, 1, 0.1, 1);
+    Vector x = Vector::LinSpaced(n, 1.0, 2.0), next(n);
+    ASSERT_EQ(plant.step(x, v({0}), next), StepStatus::ok);
+    const double h = 0.1, factor = 1 - h + h * h / 2 - h * h * h / 6 + h * h * h * h / 24;
+    for (int i = 0; i < n; ++i) EXPECT_NEAR(next[i], factor * x[i], 1e-15) << "n = " << n;
+  }
+}
+
 TEST(ExpressionOdePlant, RejectsUnknownVariablesAndSyntaxErrors) {
   try {
     ExpressionOdePlant({"x2", "x3 + u1"}, 1, 0.1, 4);

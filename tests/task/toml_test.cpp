@@ -144,6 +144,22 @@ high = [1, 1]
 center = [0, 0]
 radius = 1
 )toml", "plant.rhs[1]"},
+      {"rhs count", R"toml(name = "unicycle"
+dt = 0.1
+deadline = 5
+[plant]
+type = "ode"
+rhs = ["cos(x3)", "sin(x3)"]
+[actions]
+low = [-1]
+high = [1]
+[initial]
+low = [0, 0, 0]
+high = [1, 1, 1]
+[target]
+center = [0, 0, 0]
+radius = 1
+)toml", "bad.toml: plant.rhs has 2 entries but the state has 3"},
   };
   for (const BadTask& bad : cases) {
     try {

@@ -5,6 +5,8 @@
 
 #include <gtest/gtest.h>
 
+#include <limits>
+
 #include "dsrl/core/error.h"
 
 #include "dsrl/task/registry.h"
@@ -126,6 +128,31 @@ TEST(Affine, ProductsAndFunctionsContainEveryValue) {
   }
   EXPECT_THROW(ops.div(Affine{0.0, make_vector({1.0}), 0.0}, Affine{0.0, make_vector({1.0}), 0.0}),
                DomainError);
+}
+
+// x_{k+1} = x_k + u, y_{k+1} = y_k + u (one input for both), from 0: x = y at every step, so a
+// target that needs x >= 0.5 with y <= 0.1 is never reached; neither is x >= 5 with |u| <= 1 for
+// T = 2. The tube's hull overlaps the first member, so it is split, towards a target that has no
+// centre (each member is an unbounded box).
+TEST(Unreachable, SplitsTowardsAnUnboundedUnionTarget) {
+  for (bool continuous : {false, true}) {
+    task::TaskDefinition d;
+    d.name = "diagonal";
+    d.plant = continuous ? std::unique_ptr<plant::Plant>(std::make_unique<plant::ExpressionOdePlant>(
+                               std::vector<std::string>{"u1", "u1"}, 1, 1.0, 2))
+                         : std::make_unique<plant::LinearPlant>(Matrix::Identity(2, 2), Matrix::Ones(2, 1),
+                                                                1.0, plant::LinearPlant::Time::discrete);
+    d.actions = task::ActionSpace::box(make_vector({-1}), make_vector({1}));
+    d.initial.emplace(make_vector({0, 0}), make_vector({0, 0}), "initial");
+    const double inf = std::numeric_limits<double>::infinity();
+    d.target = Region::union_of({Box::with_infinite_bounds(make_vector({0.5, -inf}), make_vector({1, 0.1})),
+                                 Box::with_infinite_bounds(make_vector({5, -inf}), make_vector({inf, inf}))});
+    d.deadline = 2;
+    const task::Task task(std::move(d));
+    const UnreachableResult r = certify_unreachable(task, 2, make_vector({0, 0}));
+    EXPECT_TRUE(r.unreachable) << (continuous ? "ode" : "linear");
+    EXPECT_GT(r.pieces, 1) << (continuous ? "ode" : "linear");
+  }
 }
 
 TEST(Unreachable, RejectsWhatItCannotBound) {

@@ -48,9 +48,9 @@ struct ImportedController {
 };
 
 /// Reads an ONNX controller from path.
-/// @throws ParseError, one line starting with the path: the file cannot be opened, is not an ONNX
-/// model (truncated, not protobuf, no graph), or has an unsupported operator, attribute or shape,
-/// naming the node.
+/// @throws ParseError, one line naming the path: the file does not exist, is a directory or cannot
+/// be opened (input_file_problem's line), is not an ONNX model (truncated, not protobuf, no graph),
+/// or has an unsupported operator, attribute or shape, naming the node.
 ImportedController read_onnx(const std::string& path);
 /// The same from bytes in memory; `what` names them in errors.
 ImportedController parse_onnx(const std::string& bytes, std::string_view what);

@@ -136,6 +136,10 @@ void write_file_atomically(const std::string& path, std::string_view text);
 /// "task file 'x' cannot be read (the system's reason)"; "" if it can be opened for reading.
 std::string input_file_problem(const std::string& path, std::string_view what = "file");
 
+/// The same for a directory to read from: "run directory 'x' does not exist", "... is not a
+/// directory", "run directory 'x': permission denied"; "" if it can be listed.
+std::string input_directory_problem(const std::string& path, std::string_view what);
+
 /// The whole file. @throws Error with input_file_problem's line if it cannot be read.
 std::string read_text_file(const std::string& path, std::string_view what = "file");
 

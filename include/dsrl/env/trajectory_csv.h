@@ -47,7 +47,8 @@ struct TrajectoryFile {
 
 /// Reads what write_trajectories_csv wrote.
 /// @throws ParseError naming the file and the line if it is not such a file (no task, a header
-/// that does not fit the task, a malformed number, steps out of order).
+/// that does not fit the task, a malformed number, steps out of order); with input_file_problem's
+/// line if it cannot be opened.
 TrajectoryFile read_trajectories_csv(const std::string& path);
 
 }  // namespace dsrl::env

@@ -21,7 +21,8 @@ struct NamedTrace {
 ///   is not a finite number, or no data rows.
 NamedTrace parse_trace_csv(std::string_view text, std::string_view source = "trace");
 
-/// Reads the file at `path`. @throws InvalidArgument if it cannot be read; ParseError as above.
+/// Reads the file at `path`. @throws InvalidArgument with input_file_problem's line ("trace file
+/// 'x' does not exist", ...) if it cannot be read; ParseError as above.
 NamedTrace read_trace_csv(const std::string& path);
 
 }  // namespace dsrl::spec
