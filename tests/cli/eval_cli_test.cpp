@@ -129,7 +129,7 @@ TEST(EvalCli, EvaluatesATrainedRunAndWritesEvalJson) {
 TEST(EvalCli, RejectsAMissingRun) {
   const CommandResult r = run_dsrl("eval --run /nonexistent/run");
   EXPECT_NE(r.exit_code, 0);
-  EXPECT_NE(r.err.find("is it a run directory"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("run directory '/nonexistent/run' does not exist"), std::string::npos) << r.err;
 }
 
 }  // namespace
