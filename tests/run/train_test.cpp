@@ -476,6 +476,8 @@ TEST(Train, ReadersSeeWholeFilesWhileARunWrites) {
   EXPECT_EQ(failures, 0) << first_failure;
   EXPECT_GT(reads, 0);
   EXPECT_EQ(read_progress(dir.progress_path()).rows.size(), 75u);
+}
+
 // A guided run on the DC motor (a linear plant: its witnesses are QP-seeded and cheap).
 RunConfig guided_config() {
   RunConfig c;
