@@ -1,4 +1,4 @@
-// dsrl bench sac-update: SAC updates per second on a filled replay buffer (issue 4), the figure to
+// dsrl bench sac-update: SAC updates per second on a filled replay buffer, the figure to
 // set beside PyTorch's with bench/compare_pytorch.sh.
 
 #include <fmt/format.h>

@@ -1,5 +1,5 @@
 #pragma once
-// A witness lower bound on P* for tasks with discrete actions (issue 6): for each initial state, a
+// A witness lower bound on P* for tasks with discrete actions: for each initial state, a
 // search over the action sequences of length T for one that is deadline-safe (docs/SEMANTICS.md: some
 // s_k, k in 1..T, in the target; no s_k in an unsafe set or outside the state limit).
 //
