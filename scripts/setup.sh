@@ -46,5 +46,14 @@ for d in dict.fromkeys(os.path.dirname(os.path.dirname(m.__file__)) for m in (ds
     echo "setup: $path_python reads Debian's packages through $site/dsrl-debian-packages.pth"
   fi
 fi
+# Microsoft's ONNX Runtime from the npm registry, a second reader of the exported controllers for
+# the tests (scripts/test.sh points them at it). Its postinstall would fetch GPU parts from
+# elsewhere; the CPU library ships in the package. Without npm, those tests skip.
+ort_dir=.cache/onnxruntime-node
+if command -v npm >/dev/null 2>&1 && [ ! -d "$ort_dir/node_modules/onnxruntime-node" ]; then
+  mkdir -p "$ort_dir"
+  (cd "$ort_dir" && npm install --ignore-scripts --no-audit --no-fund --silent onnxruntime-node@1.30.0) ||
+    echo "setup: onnxruntime-node did not install; the ONNX Runtime tests will skip"
+fi
 # The main job once, on a built-in task (DSRL_SKIP_FIRST_RUN=1 skips it).
 if [ "${DSRL_SKIP_FIRST_RUN:-0}" != 1 ]; then bash scripts/first_run.sh; fi
