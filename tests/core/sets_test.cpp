@@ -343,7 +343,11 @@ TEST(RegionProperty, UnionsAreTheirMembersCombined) {
 TEST(RegionProperty, MaxDistanceOverABoxIsExactForOneSetAndAnUpperBoundForAUnion) {
   Rng rng(5);
   for (int set = 0; set < 30; ++set) {
-    std::vector<Region> members = {random_shape(rng).region()};
+    // Reserved: GCC 12 warns falsely (-Wstringop-overflow) on the variant's move when this vector
+    // grows from one element.
+    std::vector<Region> members;
+    members.reserve(2);
+    members.push_back(random_shape(rng).region());
     if (set % 3 == 2) members.push_back(random_shape(rng).region());
     const Region region = Region::union_of(members);
     const double x0 = rng.uniform(-3, 2), y0 = rng.uniform(-3, 2);
