@@ -34,7 +34,7 @@ export clang out newest_header
 export FLAGS_STRING="${flags[*]}"
 
 # The sources of each target (the modules it needs, below and including the one it fuzzes).
-formula_sources=(src/spec/*.cpp src/core/error.cpp)
+formula_sources=(src/spec/*.cpp src/core/*.cpp)
 task_sources=(src/core/*.cpp src/plant/*.cpp src/task/*.cpp)
 run_sources=(src/core/*.cpp src/plant/*.cpp src/task/*.cpp src/spec/*.cpp src/reward/*.cpp
              src/env/*.cpp src/nn/*.cpp src/agent/*.cpp src/run/config.cpp src/run/progress.cpp)
