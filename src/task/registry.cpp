@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 #include <fmt/ranges.h>
 
+#include <algorithm>
 #include <charconv>
 #include <filesystem>
 #include <numbers>
@@ -130,6 +131,13 @@ Task load_task(std::string_view name_or_path) {
   std::error_code ignored;
   if (text.ends_with(".toml") || std::filesystem::is_regular_file(text, ignored)) {
     return task_from_toml_file(text);
+  }
+  const std::vector<std::string> names = builtin_task_names();
+  const bool builtin = text.starts_with("chain:") || std::find(names.begin(), names.end(), text) != names.end();
+  // A directory given for a task file says so, rather than "unknown task".
+  if (!builtin && std::filesystem::is_directory(text, ignored)) {
+    throw InvalidArgument(fmt::format("task file '{}' is a directory: give a .toml task file or a built-in task ({})",
+                                      text, fmt::join(names, ", ")));
   }
   return builtin_task(text);
 }

@@ -111,6 +111,7 @@ TEST(CliCore, BadInputsFailWithOneLineNamingTheProblem) {
       {"rollout --task nosuchtask", "unknown task 'nosuchtask'"},
       {"rollout --task " + dir + "/missing.toml", "task file '" + dir + "/missing.toml' does not exist"},
       {"task show " + dir + "/folder.toml", "task file '" + dir + "/folder.toml' is a directory"},
+      {"task show " + dir, "task file '" + dir + "' is a directory"},
       {"task show " + dir + "/two-rhs.toml", "two-rhs.toml: plant.rhs has 2 entries but the state has 3"},
       {"stl eval --formula 'F[0,1](x1 > 0)' --trace " + dir + "/missing.csv",
        "trace file '" + dir + "/missing.csv' does not exist"},
