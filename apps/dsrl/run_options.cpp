@@ -6,6 +6,7 @@
 #include <type_traits>
 
 #include "dsrl/core/error.h"
+#include "dsrl/core/toml.h"
 
 namespace dsrl::cli {
 
@@ -19,15 +20,6 @@ template <class T>
 struct unwrap<std::optional<T>> {
   using type = T;
 };
-
-std::string quoted(const std::string& text) {
-  std::string out = "\"";
-  for (char c : text) {
-    if (c == '"' || c == '\\') out += '\\';
-    out += c;
-  }
-  return out + "\"";
-}
 
 template <class T>
 std::string default_text(const T& value) {
@@ -67,7 +59,7 @@ RunConfigOptions::RunConfigOptions(CLI::App* command) {
           "--" + name,
           [this, name](const std::string& text) {
             if constexpr (std::is_same_v<T, std::string>) {
-              texts_[name] = {text, quoted(text)};
+              texts_[name] = {text, toml_string(text)};
             } else if constexpr (std::is_same_v<T, std::vector<int>> ||
                                  std::is_same_v<T, std::vector<double>>) {
               texts_[name] = {text, fmt::format("[{}]", text)};

@@ -59,26 +59,7 @@ struct is_vector<std::vector<T>> : std::true_type {};
 
 // ---- writing -----------------------------------------------------------------------------------
 
-std::string quoted(std::string_view text) {
-  std::string out = "\"";
-  for (char c : text) {
-    switch (c) {
-      case '"': out += "\\\""; break;
-      case '\\': out += "\\\\"; break;
-      case '\n': out += "\\n"; break;
-      case '\t': out += "\\t"; break;
-      default:
-        if (static_cast<unsigned char>(c) < 0x20) {
-          out += fmt::format("\\u{:04x}", static_cast<int>(c));
-        } else {
-          out += c;
-        }
-    }
-  }
-  return out + "\"";
-}
-
-std::string value_text(const std::string& v) { return quoted(v); }
+std::string value_text(const std::string& v) { return toml_string(v); }
 std::string value_text(bool v) { return v ? "true" : "false"; }
 std::string value_text(double v) {
   // Shortest text that reads back to the same double; a TOML float needs a '.' or an exponent.

@@ -305,25 +305,6 @@ std::unique_ptr<plant::Plant> read_plant(const Reader& in, const toml::table& pl
 
 // ---- writing ----------------------------------------------------------------------------------
 
-std::string quoted(std::string_view text) {
-  std::string out = "\"";
-  for (char c : text) {
-    switch (c) {
-      case '"': out += "\\\""; break;
-      case '\\': out += "\\\\"; break;
-      case '\n': out += "\\n"; break;
-      case '\t': out += "\\t"; break;
-      default:
-        if (static_cast<unsigned char>(c) < 0x20) {
-          out += fmt::format("\\u{:04x}", c);
-        } else {
-          out += c;
-        }
-    }
-  }
-  return out + "\"";
-}
-
 // Shortest text that reads back to the same number. -0 is written as 0: TOML reads "-0" as the
 // integer 0, so the sign would not survive a round trip anyway (found by fuzzing).
 std::string number_text(double value) { return fmt::format("{}", value == 0.0 ? 0.0 : value); }
@@ -369,7 +350,7 @@ void write_member(std::ostringstream& out, std::string_view header, const Region
       out << "A = " << matrix_text(set.polytope().A()) << "\n";
       out << "b = " << vector_text(set.polytope().b()) << "\n";
       return;
-    case Region::Kind::expression: out << "expr = " << quoted(set.expression().text()) << "\n"; return;
+    case Region::Kind::expression: out << "expr = " << toml_string(set.expression().text()) << "\n"; return;
     case Region::Kind::set_union: break;
   }
   DSRL_ASSERT(false);
@@ -480,12 +461,12 @@ Task task_from_toml_file(const std::string& path) {
 
 std::string task_to_toml(const Task& task) {
   std::ostringstream out;
-  out << "name = " << quoted(task.name()) << "\n";
-  if (!task.description().empty()) out << "description = " << quoted(task.description()) << "\n";
+  out << "name = " << toml_string(task.name()) << "\n";
+  if (!task.description().empty()) out << "description = " << toml_string(task.description()) << "\n";
   out << "dt = " << number_text(task.dt()) << "\n";
   out << "deadline = " << task.deadline() << "\n";
   out << "deadlines = [" << fmt::format("{}", fmt::join(task.deadlines(), ", ")) << "]\n";
-  out << "spec = " << quoted(task.spec_template()) << "\n";
+  out << "spec = " << toml_string(task.spec_template()) << "\n";
 
   out << "\n[plant]\n";
   const plant::Plant& plant = task.plant();
@@ -506,7 +487,7 @@ std::string task_to_toml(const Task& task) {
       throw InvalidArgument(fmt::format("task '{}': its ODE plant cannot be written as TOML", task.name()));
     }
     std::vector<std::string> items;
-    for (const auto& e : expressions) items.push_back(quoted(e));
+    for (const auto& e : expressions) items.push_back(toml_string(e));
     out << "type = \"ode\"\n";
     out << "rhs = [" << fmt::format("{}", fmt::join(items, ", ")) << "]\n";
     out << "substeps = " << ode->substeps() << "\n";

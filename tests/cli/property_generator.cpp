@@ -7,6 +7,8 @@
 #include <cmath>
 #include <limits>
 
+#include "dsrl/core/toml.h"
+
 namespace dsrl::testing {
 
 namespace {
@@ -36,15 +38,6 @@ std::string vec(const std::vector<double>& values) {
   std::vector<std::string> items;
   for (double v : values) items.push_back(num(v));
   return fmt::format("[{}]", fmt::join(items, ", "));
-}
-
-std::string quoted(const std::string& text) {
-  std::string out = "\"";
-  for (char c : text) {
-    if (c == '"' || c == '\\') out += '\\';
-    out += c;
-  }
-  return out + "\"";
 }
 
 struct Space {
@@ -172,7 +165,7 @@ GeneratedTask generate_task(Rng& rng) {
         fmt::format("F[1,{{T}}](x{} <= {})", i, num(s.center()[i - 1])),
         fmt::format("G[0,{{T}}](abs(x{}) < {}) & F[1,{{T}}](x{} > 0)", i, num(10 * s.scale), i),
         fmt::format("F[0,3](x{} > {}) | G[1,2](x{} < 1e9)", i, num(s.low[i - 1]), i)};
-    text += fmt::format("spec = {}\n", quoted(d.pick(specs)));
+    text += fmt::format("spec = {}\n", toml_string(d.pick(specs)));
   }
 
   text += "\n[plant]\n";
@@ -192,7 +185,7 @@ GeneratedTask generate_task(Rng& rng) {
     text += fmt::format("A = [{}]\nB = [{}]\n", fmt::join(rows_a, ", "), fmt::join(rows_b, ", "));
   } else if (plant_kind == 1) {
     std::vector<std::string> rhs;
-    for (int i = 0; i < s.n; ++i) rhs.push_back(quoted(expression(d, s.n, m)));
+    for (int i = 0; i < s.n; ++i) rhs.push_back(toml_string(expression(d, s.n, m)));
     text += fmt::format("type = \"ode\"\nrhs = [{}]\n", fmt::join(rhs, ", "));
     if (d.chance(0.5)) text += fmt::format("substeps = {}\n", d.integer(1, 6));
   } else if (plant_kind == 2) {

@@ -6,6 +6,7 @@
 // TOML 1.0 allows non-ASCII characters only inside strings and comments, so parse_toml rejects any
 // outside them, with its line and column, before toml++ sees the text.
 
+#include <string>
 #include <string_view>
 #include <toml++/toml.h>
 
@@ -15,5 +16,9 @@ namespace dsrl {
 /// @throws ParseError "SOURCE:LINE:COLUMN: TOML syntax error: ..." for malformed text, including a
 /// non-ASCII character outside a string or a comment.
 toml::table parse_toml(std::string_view text, std::string_view source);
+
+/// `text` as a TOML basic string: in double quotes, with quotes, backslashes and control
+/// characters escaped, so that parse_toml reads back exactly `text`.
+std::string toml_string(std::string_view text);
 
 }  // namespace dsrl
