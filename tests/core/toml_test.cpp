@@ -69,7 +69,7 @@ TEST(TomlString, EscapesWhatABasicStringCannotHoldAndReadsBackExactly) {
   EXPECT_EQ(toml_string("a\"b\\c"), "\"a\\\"b\\\\c\"");
   EXPECT_EQ(toml_string("x\ny\tz"), "\"x\\ny\\tz\"");
   EXPECT_EQ(toml_string(std::string("\x01", 1)), "\"\\u0001\"");
-  for (const std::string text : {std::string("plain"), std::string("quote \" and \\ back"),
+  for (const std::string& text : {std::string("plain"), std::string("quote \" and \\ back"),
                                  std::string("lines\nand\ttabs\x1f"), std::string("\xc3\xa9 stays")}) {
     const toml::table t = parse_toml("k = " + toml_string(text) + "\n", "t.toml");
     EXPECT_EQ(t["k"].value_or(std::string()), text) << text;
