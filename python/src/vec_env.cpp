@@ -166,12 +166,12 @@ class VecEnvCore {
  public:
   VecEnvCore(const task::Task& task, const env::EnvConfig& config, int n) {
     require(n >= 1 && n <= 1'000'000, "VecEnv: n must be in 1..1000000 (got {})", n);
-    env::Env prototype(task, config);
+    definition_ = std::make_shared<const env::EnvDefinition>(task, config);
     n_ = n;
-    observation_dim_ = prototype.observation_dim();
-    discrete_ = prototype.discrete_actions();
-    action_dim_ = prototype.action_dim();
-    envs_.assign(static_cast<std::size_t>(n), prototype);
+    observation_dim_ = definition_->observation_dim();
+    discrete_ = definition_->discrete_actions();
+    action_dim_ = definition_->action_dim();
+    envs_.assign(static_cast<std::size_t>(n), env::Env(definition_));
     rngs_.resize(static_cast<std::size_t>(n));
     buffers_ = std::make_shared<Buffers>(n, observation_dim_, discrete_ ? 1 : action_dim_);
     action_column_.resize(discrete_ ? 1 : action_dim_, 1);
@@ -181,7 +181,8 @@ class VecEnvCore {
   }
 
   int n() const { return n_; }
-  const env::Env& prototype() const { return envs_.front(); }
+  /// What every environment plays (they share it).
+  const env::EnvDefinition& definition() const { return *definition_; }
 
   /// Starts every environment; seeds: None (continue each stream; fresh entropy the first time)
   /// or a sequence of n seeds. Returns the observations.
@@ -239,7 +240,7 @@ class VecEnvCore {
       for (Rng& rng : rngs_) rng.reseed(entropy_seed());
       seeded_ = true;
     }
-    const task::ActionSpace& space = prototype().task().actions();
+    const task::ActionSpace& space = definition().task().actions();
     Buffers& b = *buffers_;
     for (int i = 0; i < n_; ++i) {
       env::RandomPolicy policy(space, rngs_[i]);
@@ -261,7 +262,7 @@ class VecEnvCore {
   py::object terminated() const { return terminated_[current_]; }
   py::object truncated() const { return truncated_[current_]; }
   py::array_t<double> states() const {
-    py::array_t<double> out({n_, prototype().task().state_dim()});
+    py::array_t<double> out({n_, definition().task().state_dim()});
     for (int i = 0; i < n_; ++i)
       std::copy_n(envs_[i].state().data(), envs_[i].state().size(), out.mutable_data(i, 0));
     return out;
@@ -356,7 +357,7 @@ class VecEnvCore {
   /// Before any environment moves, so that a bad action leaves every one where it was.
   void check_actions(const ActionInput& in) const {
     if (discrete_) {
-      const int count = prototype().num_actions();
+      const int count = definition().num_actions();
       for (int i = 0; i < n_; ++i)
         require(in.i64[i] >= 0 && in.i64[i] < count,
                 "VecEnv.step: action index {} of environment {} is out of range [0, {})",
@@ -422,6 +423,7 @@ class VecEnvCore {
 
   int n_ = 0, observation_dim_ = 0, action_dim_ = 0;
   bool discrete_ = false;
+  std::shared_ptr<const env::EnvDefinition> definition_;
   std::vector<env::Env> envs_;
   std::vector<Rng> rngs_;
   bool seeded_ = false, started_ = false, busy_ = false, broken_ = false;
@@ -459,27 +461,27 @@ void bind_vec_env(py::module_& m) {
       .def("step", &VecEnvCore::step, py::arg("actions"))
       .def("sample_actions", &VecEnvCore::sample_actions)
       .def_property_readonly("n", &VecEnvCore::n)
-      .def_property_readonly("task", [](const VecEnvCore& v) { return v.prototype().task(); })
-      .def_property_readonly("deadline", [](const VecEnvCore& v) { return v.prototype().deadline(); })
+      .def_property_readonly("task", [](const VecEnvCore& v) { return v.definition().task(); })
+      .def_property_readonly("deadline", [](const VecEnvCore& v) { return v.definition().deadline(); })
       .def_property_readonly("observation_dim",
-                             [](const VecEnvCore& v) { return v.prototype().observation_dim(); })
+                             [](const VecEnvCore& v) { return v.definition().observation_dim(); })
       .def_property_readonly("action_dim",
-                             [](const VecEnvCore& v) { return v.prototype().action_dim(); })
+                             [](const VecEnvCore& v) { return v.definition().action_dim(); })
       .def_property_readonly("num_actions",
-                             [](const VecEnvCore& v) { return v.prototype().num_actions(); })
+                             [](const VecEnvCore& v) { return v.definition().num_actions(); })
       .def_property_readonly("discrete_actions",
-                             [](const VecEnvCore& v) { return v.prototype().discrete_actions(); })
+                             [](const VecEnvCore& v) { return v.definition().discrete_actions(); })
       .def_property_readonly("action_low",
-                             [](const VecEnvCore& v) { return to_numpy(v.prototype().action_low()); })
+                             [](const VecEnvCore& v) { return to_numpy(v.definition().action_low()); })
       .def_property_readonly("action_high",
-                             [](const VecEnvCore& v) { return to_numpy(v.prototype().action_high()); })
+                             [](const VecEnvCore& v) { return to_numpy(v.definition().action_high()); })
       .def_property_readonly("reward", [](const VecEnvCore& v) {
-        return reward::to_string(v.prototype().config().reward);
+        return reward::to_string(v.definition().config().reward);
       })
       .def_property_readonly("obs", [](const VecEnvCore& v) {
-        return env::to_string(v.prototype().config().observation);
+        return env::to_string(v.definition().config().observation);
       })
-      .def_property_readonly("gamma", [](const VecEnvCore& v) { return v.prototype().default_gamma(); })
+      .def_property_readonly("gamma", [](const VecEnvCore& v) { return v.definition().default_gamma(); })
       .def_property_readonly("observations", &VecEnvCore::observations)
       .def_property_readonly("rewards", &VecEnvCore::rewards)
       .def_property_readonly("dones", &VecEnvCore::dones)

@@ -36,6 +36,12 @@ double default_gamma(reward::RewardKind reward, ObservationKind observation) {
   return deadline_safe && observation != ObservationKind::plain ? 1.0 : 0.99;
 }
 
+int resolve_deadline(const task::Task& task, const std::optional<int>& requested) {
+  if (!requested) return task.deadline();
+  require(*requested >= 1, "deadline must be >= 1 (got {})", *requested);
+  return *requested;
+}
+
 namespace {
 
 int feature_dim(const task::Task& task) {
@@ -65,41 +71,43 @@ const Box& checked_scale(const task::Task& task, const EnvConfig& config) {
   return box;
 }
 
-int resolve_deadline(const task::Task& task, const std::optional<int>& requested) {
-  if (!requested) return task.deadline();
-  require(*requested >= 1, "deadline must be >= 1 (got {})", *requested);
-  return *requested;
-}
-
 }  // namespace
 
-Env::Env(task::Task task, EnvConfig config)
+EnvDefinition::EnvDefinition(task::Task task, EnvConfig config)
     : task_(std::move(task)),
-      config_(config),
-      deadline_(resolve_deadline(task_, config.deadline)),
-      observation_dim_(observation_size(task_, config.observation, deadline_)),
-      reward_(reward::make_reward(config.reward, task_, deadline_, config.reward_parameters)),
-      state_(Vector::Zero(task_.state_dim())),
-      next_state_(Vector::Zero(task_.state_dim())),
-      action_(Vector::Zero(task_.actions().dim())),
-      observation_(Vector::Zero(observation_dim_)),
-      history_(static_cast<std::size_t>(deadline_), 0.0),
+      config_(std::move(config)),
+      deadline_(resolve_deadline(task_, config_.deadline)),
+      reward_(reward::make_reward(config_.reward, task_, deadline_, config_.reward_parameters)),
+      observation_dim_(observation_size(task_, config_.observation, deadline_)),
       scale_center_(checked_scale(task_, config_).center()),
-      scale_half_width_(checked_scale(task_, config_).half_width()) {}
+      scale_half_width_(checked_scale(task_, config_).half_width()) {
+  config_.deadline = deadline_;
+}
+
+EnvDefinition::~EnvDefinition() = default;
+
+Env::Env(std::shared_ptr<const EnvDefinition> definition) : definition_(std::move(definition)) {
+  require(definition_ != nullptr, "environment: no definition");
+  const EnvDefinition& d = *definition_;
+  reward_ = d.reward().clone();
+  state_ = Vector::Zero(d.task().state_dim());
+  next_state_ = Vector::Zero(d.task().state_dim());
+  action_ = Vector::Zero(d.action_dim());
+  observation_ = Vector::Zero(d.observation_dim());
+  history_.assign(static_cast<std::size_t>(d.deadline()), 0.0);
+}
+
+Env::Env(task::Task task, EnvConfig config)
+    : Env(std::make_shared<const EnvDefinition>(std::move(task), std::move(config))) {}
 
 Env::Env(const Env& other)
-    : task_(other.task_),
-      config_(other.config_),
-      deadline_(other.deadline_),
-      observation_dim_(other.observation_dim_),
+    : definition_(other.definition_),
       reward_(other.reward_->clone()),
       state_(other.state_),
       next_state_(other.next_state_),
       action_(other.action_),
       observation_(other.observation_),
       history_(other.history_),
-      scale_center_(other.scale_center_),
-      scale_half_width_(other.scale_half_width_),
       t_(other.t_),
       started_(other.started_),
       done_(other.done_),
@@ -118,13 +126,13 @@ Env::~Env() = default;
 double Env::balance() const { return reward_->balance(); }
 
 void Env::reset(Rng& rng) {
-  task_.initial().sample(rng, next_state_);
+  task().initial().sample(rng, next_state_);
   reset(next_state_);
 }
 
 void Env::reset(const Eigen::Ref<const Vector>& s0) {
-  require(s0.size() == task_.state_dim(), "reset: initial state has {} entries, expected {}", s0.size(),
-          task_.state_dim());
+  require(s0.size() == task().state_dim(), "reset: initial state has {} entries, expected {}", s0.size(),
+          task().state_dim());
   require(s0.allFinite(), "reset: initial state is not finite");
   state_ = s0;
   t_ = 0;
@@ -138,11 +146,11 @@ void Env::reset(const Eigen::Ref<const Vector>& s0) {
 }
 
 StepResult Env::step(const Eigen::Ref<const Vector>& action) {
-  require(!discrete_actions(), "task '{}' has discrete actions: step with an index", task_.name());
+  require(!discrete_actions(), "task '{}' has discrete actions: step with an index", task().name());
   require(action.size() == action_.size(),
           "step: action has {} entries, expected {}", action.size(), action_.size());
   require(action.allFinite(), "step: action is not finite");
-  if (config_.clip_actions) {
+  if (config().clip_actions) {
     action_ = action.cwiseMax(action_low()).cwiseMin(action_high());
   } else {
     action_ = action;
@@ -151,34 +159,34 @@ StepResult Env::step(const Eigen::Ref<const Vector>& action) {
 }
 
 StepResult Env::step(int index) {
-  require(discrete_actions(), "task '{}' has continuous actions: step with a vector", task_.name());
+  require(discrete_actions(), "task '{}' has continuous actions: step with a vector", task().name());
   require(index >= 0 && index < num_actions(),
           "step: action index {} is out of range 0..{}", index, num_actions() - 1);
-  action_ = task_.actions().action(index);
+  action_ = task().actions().action(index);
   return advance(action_);
 }
 
 StepResult Env::advance(const Vector& plant_input) {
   require(started_, "step: call reset() before the first step");
   require(!done_, "step: the episode has ended; call reset()");
+  const task::Task& task = definition_->task();
   ++t_;
-  const plant::StepStatus status = task_.plant().step(state_, plant_input, next_state_);
-  const bool failure = status == plant::StepStatus::diverged || !task_.within_limits(next_state_);
+  const plant::StepStatus status = task.plant().step(state_, plant_input, next_state_);
+  const bool failure = status == plant::StepStatus::diverged || !task.within_limits(next_state_);
   // A failed state (not finite, or outside the limits) is never used: the judgement and the
   // reward see the last valid state, and the episode ends there.
   const Vector& judged = failure ? state_ : next_state_;
-  const bool collision = !failure && task_.in_unsafe(judged);
-  const bool in_target = !failure && task_.target().contains(judged);
+  const bool collision = !failure && task.in_unsafe(judged);
+  const bool in_target = !failure && task.target().contains(judged);
   const bool first_reach = in_target && !summary_.reach_step;
 
   reward::Transition tr;
   tr.t = t_;
-  tr.deadline = deadline_;
   tr.previous_state = &state_;
   tr.state = &judged;
   tr.action = &plant_input;
-  tr.previous_distance = task_.target().distance_to_center(state_);
-  tr.distance = task_.target().distance_to_center(judged);
+  tr.previous_distance = task.target().distance_to_center(state_);
+  tr.distance = task.target().distance_to_center(judged);
   tr.in_target = in_target;
   tr.first_reach = first_reach;
   tr.reached = in_target || summary_.reach_step.has_value();
@@ -201,8 +209,8 @@ StepResult Env::advance(const Vector& plant_input) {
   result.reward = r;
   if (collision || failure) {
     result.terminated = true;
-  } else if (t_ == deadline_) {
-    (config_.observation == ObservationKind::plain ? result.truncated : result.terminated) = true;
+  } else if (t_ == definition_->deadline()) {
+    (definition_->config().observation == ObservationKind::plain ? result.truncated : result.terminated) = true;
   }
   done_ = result.done();
   if (done_) {
@@ -214,25 +222,26 @@ StepResult Env::advance(const Vector& plant_input) {
 }
 
 void Env::write_observation() {
-  const task::ObservationFeatures& features = task_.features();
+  const EnvDefinition& d = *definition_;
+  const task::ObservationFeatures& features = d.task().features();
   Eigen::Index k = 0;
-  for (int i = 0; i < task_.state_dim(); ++i) {
+  for (int i = 0; i < d.task().state_dim(); ++i) {
     const bool angle =
         std::find(features.angles.begin(), features.angles.end(), i) != features.angles.end();
     if (angle) {
       observation_[k++] = std::cos(state_[i]);
       observation_[k++] = std::sin(state_[i]);
     } else if (features.scale) {
-      observation_[k++] = (state_[i] - scale_center_[i]) / scale_half_width_[i];
+      observation_[k++] = (state_[i] - d.scale_center_[i]) / d.scale_half_width_[i];
     } else {
       observation_[k++] = state_[i];
     }
   }
-  const ObservationKind kind = config_.observation;
+  const ObservationKind kind = d.config().observation;
   if (kind == ObservationKind::plain) return;
-  observation_[k++] = static_cast<double>(deadline_ - t_) / deadline_;
+  observation_[k++] = static_cast<double>(d.deadline() - t_) / d.deadline();
   // Reward features are in units of R_reach so that they are O(1) like the state features.
-  const double unit = 1.0 / std::abs(config_.reward_parameters.reach_reward);
+  const double unit = 1.0 / std::abs(d.config().reward_parameters.reach_reward);
   const double reached = summary_.reach_step ? 1.0 : 0.0;
   if (kind == ObservationKind::rmdp) {
     for (double r : history_) observation_[k++] = r * unit;
@@ -241,12 +250,12 @@ void Env::write_observation() {
     observation_[k++] = reward_->balance() * unit;
     observation_[k++] = reached;
   }
-  DSRL_ASSERT(k == observation_dim_);
+  DSRL_ASSERT(k == d.observation_dim());
 }
 
 void Env::observation(Eigen::Ref<Eigen::VectorXf> out) const {
-  require(out.size() == observation_dim_,
-          "observation: buffer has {} entries, expected {}", out.size(), observation_dim_);
+  require(out.size() == observation_dim(),
+          "observation: buffer has {} entries, expected {}", out.size(), observation_dim());
   out = observation_.cast<float>();
 }
 

@@ -43,10 +43,10 @@ void record_step(const Env& env, double reward, Trajectory* t) {
 
 }  // namespace
 
-RolloutScratch::RolloutScratch(const Env& prototype, int capacity)
-    : observations_(prototype.observation_dim(), capacity),
-      actions_(prototype.discrete_actions() ? 1 : prototype.action_dim(), capacity),
-      action_(prototype.action_dim()) {
+RolloutScratch::RolloutScratch(const Env& env, int capacity)
+    : observations_(env.observation_dim(), capacity),
+      actions_(env.discrete_actions() ? 1 : env.action_dim(), capacity),
+      action_(env.action_dim()) {
   require(capacity >= 1, "rollout: capacity must be >= 1 (got {})", capacity);
   running_.reserve(static_cast<std::size_t>(capacity));
 }
@@ -116,14 +116,14 @@ std::vector<EpisodeSummary> play_episodes(Env& env, Policy& policy, Rng& rng, in
   return out;
 }
 
-std::vector<EpisodeSummary> rollout_states(const Env& prototype, Policy& policy,
+std::vector<EpisodeSummary> rollout_states(const Env& env, Policy& policy,
                                            std::span<const Vector> states,
                                            std::vector<Trajectory>* trajectories) {
   require(!states.empty(), "rollout: no initial states");
   const std::size_t count = states.size();
   const std::size_t batch = std::min<std::size_t>(count, kMaxPolicyBatch);
-  std::vector<Env> envs(batch, prototype);
-  RolloutScratch scratch(prototype, static_cast<int>(batch));
+  std::vector<Env> envs(batch, Env(env.definition()));
+  RolloutScratch scratch(env, static_cast<int>(batch));
   std::vector<EpisodeSummary> summaries(count);
   if (trajectories != nullptr) trajectories->assign(count, {});
   for (std::size_t begin = 0; begin < count; begin += batch) {
@@ -146,26 +146,27 @@ const char* to_string(ClosedLoopEnd end) {
   return "";
 }
 
-ClosedLoop closed_loop(const Env& prototype, Policy& policy, const Eigen::Ref<const Vector>& x0,
+ClosedLoop closed_loop(const Env& env, Policy& policy, const Eigen::Ref<const Vector>& x0,
                        int steps) {
-  const task::Task& task = prototype.task();
+  const EnvDefinition& definition = *env.definition();
+  const task::Task& task = definition.task();
   require(steps >= 0, "closed loop: steps must be >= 0 (got {})", steps);
   require(x0.size() == task.state_dim(), "closed loop: x0 has {} entries but task '{}' has {} states",
           x0.size(), task.name(), task.state_dim());
   require(x0.allFinite(), "closed loop: x0 is not finite");
-  const bool plain = prototype.config().observation == ObservationKind::plain;
-  const bool discrete = prototype.discrete_actions();
+  const bool plain = definition.config().observation == ObservationKind::plain;
+  const bool discrete = definition.discrete_actions();
   // `episode` plays the loop's actions as an episode (rewards, judgement, and the observation while
   // it lasts); `probe` gives a plain observation of any state after the episode has ended.
-  Env episode(prototype), probe(prototype);
+  Env episode(env.definition()), probe(env.definition());
   episode.reset(x0);
   ClosedLoop out;
   Trajectory& t = out.trajectory;
   t.states.push_back(x0);
   t.marks.push_back(mark_state(task, x0));
-  Matrix observation(prototype.observation_dim(), 1);
-  Matrix action(discrete ? 1 : prototype.action_dim(), 1);
-  Vector input(prototype.action_dim()), next(task.state_dim());
+  Matrix observation(definition.observation_dim(), 1);
+  Matrix action(discrete ? 1 : definition.action_dim(), 1);
+  Vector input(definition.action_dim()), next(task.state_dim());
   for (int k = 0; k < steps; ++k) {
     const bool running = !episode.episode_done();
     if (!running && !plain) {
@@ -188,14 +189,15 @@ ClosedLoop closed_loop(const Env& prototype, Policy& policy, const Eigen::Ref<co
     } else {
       if (discrete) {
         const int index = static_cast<int>(std::lround(action(0, 0)));
-        require(index >= 0 && index < prototype.num_actions(),
-                "closed loop: action index {} is out of range 0..{}", index, prototype.num_actions() - 1);
+        require(index >= 0 && index < definition.num_actions(),
+                "closed loop: action index {} is out of range 0..{}", index,
+                definition.num_actions() - 1);
         input = task.actions().action(index);
       } else {
         require(action.allFinite(), "closed loop: the policy gave an action that is not finite");
         input = action.col(0);
-        if (prototype.config().clip_actions) {
-          input = input.cwiseMax(prototype.action_low()).cwiseMin(prototype.action_high());
+        if (definition.config().clip_actions) {
+          input = input.cwiseMax(definition.action_low()).cwiseMin(definition.action_high());
         }
       }
       task.plant().step(t.states.back(), input, next);

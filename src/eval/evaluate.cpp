@@ -18,13 +18,13 @@ std::vector<Vector> evaluation_states(const task::Task& task, int points, std::u
   return states;
 }
 
-EvaluationResult evaluate(const env::Env& prototype, const env::PolicyFactory& policy,
+EvaluationResult evaluate(const env::Env& env, const env::PolicyFactory& policy,
                           const EvaluationConfig& config) {
-  return evaluate_states(prototype, policy,
-                         evaluation_states(prototype.task(), config.points, config.seed), config);
+  return evaluate_states(env, policy, evaluation_states(env.task(), config.points, config.seed),
+                         config);
 }
 
-EvaluationResult evaluate_states(const env::Env& prototype, const env::PolicyFactory& policy,
+EvaluationResult evaluate_states(const env::Env& env, const env::PolicyFactory& policy,
                                  const std::vector<Vector>& states,
                                  const EvaluationConfig& config) {
   require(!states.empty(), "evaluate: no initial states");
@@ -45,9 +45,9 @@ EvaluationResult evaluate_states(const env::Env& prototype, const env::PolicyFac
       batches, config.threads,
       // Allocated once per thread, reused by every batch.
       [&] {
-        std::vector<env::Env> envs(std::min(n, kEvaluationBatch), prototype);
+        std::vector<env::Env> envs(std::min(n, kEvaluationBatch), env::Env(env.definition()));
         const int size = static_cast<int>(envs.size());
-        return Scratch{std::move(envs), env::RolloutScratch(prototype, size)};
+        return Scratch{std::move(envs), env::RolloutScratch(env, size)};
       },
       [&](Scratch& scratch, int b) {
         const int begin = b * kEvaluationBatch;
@@ -64,7 +64,7 @@ EvaluationResult evaluate_states(const env::Env& prototype, const env::PolicyFac
 
   EvaluationResult r;
   r.points = n;
-  r.deadline = prototype.deadline();
+  r.deadline = env.deadline();
   double reach_steps = 0.0, returns = 0.0, returns_to_reach = 0.0;
   for (const env::EpisodeSummary& e : episodes) {
     returns += e.episode_return;

@@ -14,10 +14,11 @@ namespace dsrl::reward {
 struct TerminationRule {
   bool enabled = true;
   double floor = 0.0;
+  int deadline = 1;
 
   double apply(double r, const Transition& tr) const {
     if (!enabled) return r;
-    if (tr.collision || tr.failure) return floor * static_cast<double>(tr.deadline - tr.t + 1);
+    if (tr.collision || tr.failure) return floor * static_cast<double>(deadline - tr.t + 1);
     return std::max(r, floor);
   }
 };

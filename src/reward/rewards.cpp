@@ -19,8 +19,9 @@ namespace {
 /// Eq. 16 (`ds`) and Eq. 19 (`ds-pac`); they differ only before the first reach and at failures.
 class DeadlineSafeReward final : public Reward {
  public:
-  DeadlineSafeReward(bool pac, double reach_threshold, const RewardParameters& p)
-      : pac_(pac), mu_(reach_threshold), reach_(p.reach_reward), fail_(p.fail_reward) {}
+  DeadlineSafeReward(bool pac, double reach_threshold, int deadline, const RewardParameters& p)
+      : pac_(pac), deadline_(deadline), mu_(reach_threshold), reach_(p.reach_reward),
+        fail_(p.fail_reward) {}
 
   RewardKind kind() const override { return pac_ ? RewardKind::ds_pac : RewardKind::ds; }
   std::unique_ptr<Reward> clone() const override { return std::make_unique<DeadlineSafeReward>(*this); }
@@ -42,18 +43,18 @@ class DeadlineSafeReward final : public Reward {
       r = episode_return - paid_;
     } else if (!reached_ && tr.in_target) {
       reached_ = true;
-      r = tr.t < tr.deadline ? reach_ : reach_ - balance_;
-      if (tr.t == tr.deadline) balance_ = 0.0;
+      r = tr.t < deadline_ ? reach_ : reach_ - balance_;
+      if (tr.t == deadline_) balance_ = 0.0;
     } else if (!reached_) {
       if (!pac_) {
         r = tr.previous_distance - tr.distance;
       } else {
-        r = tr.t < tr.deadline ? mu_ - tr.distance : fail_ - balance_;
+        r = tr.t < deadline_ ? mu_ - tr.distance : fail_ - balance_;
       }
       balance_ += r;
     } else {
       // Equal instalments pay the balance back by the deadline.
-      r = -balance_ / static_cast<double>(tr.deadline - tr.t + 1);
+      r = -balance_ / static_cast<double>(deadline_ - tr.t + 1);
       balance_ += r;
     }
     paid_ += r;
@@ -62,6 +63,7 @@ class DeadlineSafeReward final : public Reward {
 
  private:
   bool pac_;
+  int deadline_;
   double mu_, reach_, fail_;
   double balance_ = 0.0, paid_ = 0.0, initial_distance_ = NAN;
   bool reached_ = false;
@@ -70,31 +72,33 @@ class DeadlineSafeReward final : public Reward {
 /// Eq. 15: R_reach at t = T in the target, the potential difference d(s_{t-1}) - d(s_t) otherwise.
 class PbrsReward final : public Reward {
  public:
-  explicit PbrsReward(double reach) : reach_(reach) {}
+  PbrsReward(int deadline, double reach) : deadline_(deadline), reach_(reach) {}
   RewardKind kind() const override { return RewardKind::pbrs; }
   std::unique_ptr<Reward> clone() const override { return std::make_unique<PbrsReward>(*this); }
   void reset(const Vector&) override {}
   double step(const Transition& tr) override {
-    if (tr.t == tr.deadline && tr.in_target && !tr.collision && !tr.failure) return reach_;
+    if (tr.t == deadline_ && tr.in_target && !tr.collision && !tr.failure) return reach_;
     return tr.previous_distance - tr.distance;
   }
 
  private:
+  int deadline_;
   double reach_;
 };
 
 /// Eq. 14: R_reach at t = T in the target, 0 otherwise.
 class EpisodicReward final : public Reward {
  public:
-  explicit EpisodicReward(double reach) : reach_(reach) {}
+  EpisodicReward(int deadline, double reach) : deadline_(deadline), reach_(reach) {}
   RewardKind kind() const override { return RewardKind::episodic; }
   std::unique_ptr<Reward> clone() const override { return std::make_unique<EpisodicReward>(*this); }
   void reset(const Vector&) override {}
   double step(const Transition& tr) override {
-    return tr.t == tr.deadline && tr.in_target && !tr.collision && !tr.failure ? reach_ : 0.0;
+    return tr.t == deadline_ && tr.in_target && !tr.collision && !tr.failure ? reach_ : 0.0;
   }
 
  private:
+  int deadline_;
   double reach_;
 };
 
@@ -103,9 +107,10 @@ class EpisodicReward final : public Reward {
 /// that does not end the episode is outside every unsafe set, so its penalty is at most w_u m each.
 class DistanceReward final : public Reward {
  public:
-  DistanceReward(const task::Task& task, const RewardParameters& p)
+  DistanceReward(const task::Task& task, int deadline, const RewardParameters& p)
       : unsafe_(task.unsafe()), weight_(p.unsafe_weight), margin_(p.unsafe_margin) {
     rule_.enabled = p.termination_penalty;
+    rule_.deadline = deadline;
     require(task.target().has_euclidean_distance(),
             "reward 'distance': the target has an expression set, whose d(s) = max(0, g(s)) has no "
             "floor over the reward box (use ds, ds-pac, pbrs, episodic or stl)");
@@ -134,8 +139,9 @@ class DistanceReward final : public Reward {
 /// floor is minus the largest cost: pi^2 + 0.1 max_speed^2 + 0.001 max_torque^2.
 class NativePendulumReward final : public Reward {
  public:
-  explicit NativePendulumReward(const RewardParameters& p) {
+  NativePendulumReward(int deadline, const RewardParameters& p) {
     rule_.enabled = p.termination_penalty;
+    rule_.deadline = deadline;
     constexpr double pi = 3.14159265358979323846;
     constexpr double speed = plant::PendulumPlant::kMaxSpeed, torque = plant::PendulumPlant::kMaxTorque;
     rule_.floor = -(pi * pi + 0.1 * speed * speed + 0.001 * torque * torque);
@@ -229,14 +235,16 @@ std::unique_ptr<Reward> make_reward(RewardKind kind, const task::Task& task, int
     case RewardKind::ds:
     case RewardKind::ds_pac:
       return std::make_unique<DeadlineSafeReward>(kind == RewardKind::ds_pac,
-                                                  task.target().reach_threshold(), parameters);
-    case RewardKind::pbrs: return std::make_unique<PbrsReward>(parameters.reach_reward);
-    case RewardKind::episodic: return std::make_unique<EpisodicReward>(parameters.reach_reward);
-    case RewardKind::distance: return std::make_unique<DistanceReward>(task, parameters);
+                                                  task.target().reach_threshold(), deadline,
+                                                  parameters);
+    case RewardKind::pbrs: return std::make_unique<PbrsReward>(deadline, parameters.reach_reward);
+    case RewardKind::episodic:
+      return std::make_unique<EpisodicReward>(deadline, parameters.reach_reward);
+    case RewardKind::distance: return std::make_unique<DistanceReward>(task, deadline, parameters);
     case RewardKind::native:
       require(task.plant().kind() == "pendulum",
               fmt::format("reward 'native' exists only for the pendulum task, not '{}'", task.name()));
-      return std::make_unique<NativePendulumReward>(parameters);
+      return std::make_unique<NativePendulumReward>(deadline, parameters);
     case RewardKind::stl: return make_stl_reward(task, deadline, parameters);
   }
   DSRL_ASSERT(false);

@@ -153,16 +153,17 @@ std::unique_ptr<Reward> make_stl_reward(const task::Task& task, int deadline,
     }
   }();
   auto reward = std::make_unique<StlReward>(formula, deadline, per_state, Signals(task, normalized),
-                                            TerminationRule{false, 0.0});
+                                            TerminationRule{false, 0.0, deadline});
   // The floor: the least per-state robustness at the reward box's corners and centre (for the
   // derived spec of a ball target this is the least over the box; the prefix robustness of F/G
   // over predicates is never below the least per-state one), and at most 0.
-  StlReward probe(formula, deadline, true, Signals(task, normalized), TerminationRule{false, 0.0});
+  StlReward probe(formula, deadline, true, Signals(task, normalized),
+                  TerminationRule{false, 0.0, deadline});
   double floor = 0.0;
   for (const Vector& x : probe_points(reward_box(task))) floor = std::min(floor, probe.value(x));
   require(std::isfinite(floor), "task '{}': the STL reward is not finite on the reward box",
           task.name());
-  reward->set_rule(TerminationRule{parameters.termination_penalty, floor});
+  reward->set_rule(TerminationRule{parameters.termination_penalty, floor, deadline});
   return reward;
 }
 

@@ -266,7 +266,7 @@ void RunConfig::validate() const {
 RunConfig resolved(const RunConfig& config, const task::Task& task) {
   config.validate();
   RunConfig c = config;
-  if (!c.deadline) c.deadline = task.deadline();
+  c.deadline = env::resolve_deadline(task, c.deadline);
   if (c.reward == "stl" && !c.stl_variant) c.stl_variant = reward::to_string(reward::StlVariant::prefix);
   if (reward::has_step_cost(reward::parse_reward_kind(c.reward)) && !c.termination_penalty)
     c.termination_penalty = true;

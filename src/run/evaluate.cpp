@@ -58,8 +58,8 @@ LoadedRun open_run(const std::string& dir_path, const std::optional<std::string>
   RunTask task = dir.read_task(config, task_override);
   std::vector<std::string> notes = std::move(task.notes);
   if (deadline && deadline != config.deadline) {
-    require(*deadline >= 1, "deadline must be >= 1 (got {})", *deadline);
-    const int trained = config.deadline.value_or(task.task.deadline());
+    const int asked = env::resolve_deadline(task.task, deadline);
+    const int trained = env::resolve_deadline(task.task, config.deadline);
     const env::ObservationKind kind = env::parse_observation_kind(config.obs);
     // rmdp's reward history has one entry per step of T, so its input size is T's; the other
     // observations hold time only as the fraction left, (T - t)/T, which reads the same at any T.
@@ -68,11 +68,11 @@ LoadedRun open_run(const std::string& dir_path, const std::optional<std::string>
             "T = {}: it can be evaluated only at that deadline (plain, time and rmdp-compact runs "
             "can be evaluated at any)",
             dir_path, trained);
-    if (kind != env::ObservationKind::plain && *deadline != trained)
+    if (kind != env::ObservationKind::plain && asked != trained)
       notes.push_back(fmt::format(
           "evaluating at T = {} a policy trained at T = {}: its time input (T - t)/T uses T = {}",
-          *deadline, trained, *deadline));
-    config.deadline = *deadline;
+          asked, trained, asked));
+    config.deadline = asked;
   }
   env::EnvConfig environment = env_config(config);
   environment.clip_actions = clip;

@@ -65,7 +65,7 @@ class RunKeeper final : public agent::Callback {
             bool show_line)
       : config_(config),
         dir_(dir),
-        eval_env_(env),
+        eval_env_(env.definition()),
         states_(eval::evaluation_states(env.task(), config.eval_points, config.eval_seed)),
         until_(until),
         state_(state),

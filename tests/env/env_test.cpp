@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <memory>
 #include <numbers>
 
 #include "dsrl/core/error.h"
@@ -125,6 +126,53 @@ TEST(Env, SameSeedSameEpisodes) {
   while (!a.episode_done()) {
     EXPECT_EQ(a.step(u).reward, b.step(u).reward);
   }
+}
+
+TEST(EnvDefinition, ResolvesTheDeadlineOnce) {
+  // chain's own deadline is 5 (task/registry.cpp: N + 2 for N = 3).
+  const task::Task chain = task::builtin_task("chain");
+  const EnvDefinition own(chain, config(reward::RewardKind::ds, ObservationKind::rmdp));
+  EXPECT_EQ(own.deadline(), 5);
+  ASSERT_TRUE(own.config().deadline.has_value());
+  EXPECT_EQ(*own.config().deadline, 5);
+  EXPECT_EQ(own.observation_dim(), 1 + 1 + 5 + 1);
+  const EnvDefinition asked(chain, config(reward::RewardKind::ds, ObservationKind::rmdp, 7));
+  EXPECT_EQ(asked.deadline(), 7);
+  EXPECT_EQ(asked.observation_dim(), 1 + 1 + 7 + 1);
+  EXPECT_THROW(EnvDefinition(chain, config(reward::RewardKind::ds, ObservationKind::plain, 0)),
+               InvalidArgument);
+  EXPECT_EQ(resolve_deadline(chain, std::nullopt), 5);
+  EXPECT_EQ(resolve_deadline(chain, 9), 9);
+  EXPECT_THROW(resolve_deadline(chain, -1), InvalidArgument);
+  EXPECT_THROW(Env(std::shared_ptr<const EnvDefinition>()), InvalidArgument);
+}
+
+TEST(EnvDefinition, SharedByEnvsThatPlayTheirOwnEpisodes) {
+  // chain, T = 5, ds, rmdp-compact: [x scaled, (T - t)/T, balance / R_reach, K].
+  const auto definition = std::make_shared<const EnvDefinition>(
+      task::builtin_task("chain"), config(reward::RewardKind::ds, ObservationKind::rmdp_compact));
+  Env a(definition), b(definition);
+  EXPECT_EQ(a.definition(), definition);
+  EXPECT_EQ(b.definition(), definition);
+  a.reset(Vector::Zero(1));
+  b.reset(Vector::Zero(1));
+  a.step(1);  // 0 -> 1: shaping reward 1, balance 1
+  a.step(1);  // 1 -> 2: balance 2
+  b.step(0);  // stays at 0: balance 0
+  EXPECT_DOUBLE_EQ(a.balance(), 2.0);
+  EXPECT_DOUBLE_EQ(b.balance(), 0.0);
+  EXPECT_DOUBLE_EQ(a.observation()[2], 0.2);
+  EXPECT_DOUBLE_EQ(b.observation()[2], 0.0);
+  EXPECT_EQ(a.t(), 2);
+  EXPECT_EQ(b.t(), 1);
+  // A copy shares the definition and carries on from the same episode state, on its own.
+  Env c = a;
+  EXPECT_EQ(c.definition(), definition);
+  EXPECT_EQ(c.step(1).reward, 10.0);  // 2 -> 3: the first reach
+  EXPECT_DOUBLE_EQ(a.balance(), 2.0);
+  EXPECT_FALSE(a.reached());
+  EXPECT_TRUE(c.reached());
+  EXPECT_EQ(definition.use_count(), 4);  // definition, a, b, c
 }
 
 TEST(Env, DefaultGammaFollowsTheDesign) {

@@ -14,7 +14,7 @@ namespace dsrl::reward {
 namespace {
 
 // Feeds a chain-like distance sequence d_0..d_n (target reached when d == 0) to a reward.
-std::vector<double> run(Reward& reward, int deadline, const std::vector<double>& distances,
+std::vector<double> run(Reward& reward, const std::vector<double>& distances,
                         int collision_at = 0) {
   Vector s = Vector::Zero(1), a = Vector::Zero(1);
   reward.reset(s);
@@ -23,7 +23,6 @@ std::vector<double> run(Reward& reward, int deadline, const std::vector<double>&
   for (int t = 1; t < static_cast<int>(distances.size()); ++t) {
     Transition tr;
     tr.t = t;
-    tr.deadline = deadline;
     tr.previous_state = tr.state = &s;
     tr.action = &a;
     tr.previous_distance = distances[static_cast<std::size_t>(t - 1)];
@@ -47,7 +46,7 @@ const task::Task& chain() {
 TEST(DsReward, AsapEpisodeOnChainPaysShapingThenReachThenInstalments) {
   auto reward = make_reward(RewardKind::ds, chain(), 5);
   // next, next, next, stay, stay: d = 3, 2, 1, 0, 0, 0.
-  const auto r = run(*reward, 5, {3, 2, 1, 0, 0, 0});
+  const auto r = run(*reward, {3, 2, 1, 0, 0, 0});
   const std::vector<double> expected = {1, 1, 10, -1, -1};  // balance 2 paid back as 2/2, 1/1
   ASSERT_EQ(r.size(), expected.size());
   for (std::size_t i = 0; i < r.size(); ++i) EXPECT_DOUBLE_EQ(r[i], expected[i]) << i;
@@ -56,7 +55,7 @@ TEST(DsReward, AsapEpisodeOnChainPaysShapingThenReachThenInstalments) {
 TEST(DsReward, FirstReachAtTheDeadlinePaysTheBalanceBackAtOnce) {
   auto reward = make_reward(RewardKind::ds, chain(), 5);
   // stay, stay, next, next, next: first reach at t = T = 5 -> 10 - balance(2) = 8.
-  const auto r = run(*reward, 5, {3, 3, 3, 2, 1, 0});
+  const auto r = run(*reward, {3, 3, 3, 2, 1, 0});
   const std::vector<double> expected = {0, 0, 1, 1, 8};
   for (std::size_t i = 0; i < r.size(); ++i) EXPECT_DOUBLE_EQ(r[i], expected[i]) << i;
   EXPECT_DOUBLE_EQ(reward->balance(), 0.0);
@@ -66,7 +65,7 @@ TEST(DsReward, CollisionReturnsTheShapingSumAlsoAfterReach) {
   auto reward = make_reward(RewardKind::ds, chain(), 6);
   // Reach at t = 2 (return so far 1 + 10), collide at t = 4 with d(s_4) = 0.5:
   // the episode must return d(s_0) - d(s_4) = 1.5.
-  const auto r = run(*reward, 6, {2, 1, 0, 0, 0.5}, 4);
+  const auto r = run(*reward, {2, 1, 0, 0, 0.5}, 4);
   double total = 0;
   for (double x : r) total += x;
   EXPECT_NEAR(total, 1.5, 1e-12);
@@ -75,15 +74,15 @@ TEST(DsReward, CollisionReturnsTheShapingSumAlsoAfterReach) {
 TEST(DsPacReward, ValuesByHand) {
   // Chain target is the point {3}: mu = 0.
   auto reward = make_reward(RewardKind::ds_pac, chain(), 5);
-  auto r = run(*reward, 5, {3, 2, 1, 0, 0, 0});
+  auto r = run(*reward, {3, 2, 1, 0, 0, 0});
   std::vector<double> expected = {-2, -1, 10, 1.5, 1.5};
   for (std::size_t i = 0; i < r.size(); ++i) EXPECT_DOUBLE_EQ(r[i], expected[i]) << i;
   // Never reached: -3 four times, then R_fail - balance = -10 + 12 = 2.
-  r = run(*reward, 5, {3, 3, 3, 3, 3, 3});
+  r = run(*reward, {3, 3, 3, 3, 3, 3});
   expected = {-3, -3, -3, -3, 2};
   for (std::size_t i = 0; i < r.size(); ++i) EXPECT_DOUBLE_EQ(r[i], expected[i]) << i;
   // Collision at t = 2: R_fail - paid = -10 - (-2) = -8.
-  r = run(*reward, 5, {3, 2, 1, 0, 0, 0}, 2);
+  r = run(*reward, {3, 2, 1, 0, 0, 0}, 2);
   expected = {-2, -8};
   ASSERT_EQ(r.size(), 2u);
   for (std::size_t i = 0; i < r.size(); ++i) EXPECT_DOUBLE_EQ(r[i], expected[i]) << i;
@@ -97,11 +96,11 @@ TEST(PbrsAndEpisodic, PreferAsapVersusEqualAtDeadline) {
     for (double x : r) s += x;
     return s;
   };
-  EXPECT_DOUBLE_EQ(sum(run(*pbrs, 5, {3, 2, 1, 0, 0, 0})), 13.0);  // 1+1+1+0+10
-  EXPECT_DOUBLE_EQ(sum(run(*pbrs, 5, {3, 3, 3, 2, 1, 0})), 12.0);  // 0+0+1+1+10
-  EXPECT_DOUBLE_EQ(sum(run(*episodic, 5, {3, 2, 1, 0, 0, 0})), 10.0);
-  EXPECT_DOUBLE_EQ(sum(run(*episodic, 5, {3, 3, 3, 2, 1, 0})), 10.0);
-  EXPECT_DOUBLE_EQ(sum(run(*episodic, 5, {3, 2, 1, 0, 1, 1})), 0.0);  // left the target by T
+  EXPECT_DOUBLE_EQ(sum(run(*pbrs, {3, 2, 1, 0, 0, 0})), 13.0);  // 1+1+1+0+10
+  EXPECT_DOUBLE_EQ(sum(run(*pbrs, {3, 3, 3, 2, 1, 0})), 12.0);  // 0+0+1+1+10
+  EXPECT_DOUBLE_EQ(sum(run(*episodic, {3, 2, 1, 0, 0, 0})), 10.0);
+  EXPECT_DOUBLE_EQ(sum(run(*episodic, {3, 3, 3, 2, 1, 0})), 10.0);
+  EXPECT_DOUBLE_EQ(sum(run(*episodic, {3, 2, 1, 0, 1, 1})), 0.0);  // left the target by T
 }
 
 TEST(DistanceReward, PenalisesTheUnsafeMargin) {
@@ -118,7 +117,6 @@ TEST(DistanceReward, PenalisesTheUnsafeMargin) {
   reward->reset(s);
   Transition tr;
   tr.t = 1;
-  tr.deadline = 15;
   tr.previous_state = tr.state = &s;
   tr.action = &a;
   tr.distance = 3.141592653589793 / 4 - 0.25;
@@ -142,7 +140,6 @@ TEST(StlReward, IsThePrefixRobustnessOfTheTaskSpec) {
   Vector s0 = Vector::Zero(1), s1 = Vector::Constant(1, 1.0), s2 = Vector::Constant(1, 3.0), a = s0;
   reward->reset(s0);
   Transition tr;
-  tr.deadline = 5;
   tr.action = &a;
   tr.t = 1;
   tr.previous_state = &s0;
@@ -183,7 +180,6 @@ TEST(DistanceReward, HalfSpacesAndUnboundedBoxes) {
   Vector s(2), a = Vector::Zero(2);
   Transition tr;
   tr.t = 1;
-  tr.deadline = 5;
   tr.previous_state = tr.state = &s;
   tr.action = &a;
   // 0.05 from the box x1 >= 1.6 (penalty 0.1 - 0.05), far from the other set; d(s) = 0 in the target.
@@ -202,7 +198,7 @@ TEST(DistanceReward, HalfSpacesAndUnboundedBoxes) {
 TEST(DsPacReward, ATargetWithoutCentreHasThresholdZero) {
   // d(s) is the distance to the half-space, mu = 0: before the reach r = -d(s_t).
   auto reward = make_reward(RewardKind::ds_pac, half_planes(), 5);
-  const auto r = run(*reward, 5, {0.5, 0.3, 0, 0, 0, 0});
+  const auto r = run(*reward, {0.5, 0.3, 0, 0, 0, 0});
   const std::vector<double> expected = {-0.3, 10, 0.1, 0.1, 0.1};  // balance -0.3 paid back by T
   ASSERT_EQ(r.size(), expected.size());
   double total = 0;
@@ -222,7 +218,6 @@ TEST(StlReward, MonitorsTheSpecOfHalfSpacesAndUnboundedBoxes) {
   s2 << 1.2, 0;  // reach: max(-0.5, 0.2); 1.6 - 1.2 = 0.4; 4.2
   reward->reset(s0);
   Transition tr;
-  tr.deadline = 5;
   tr.action = &a;
   tr.t = 1;
   tr.previous_state = &s0;

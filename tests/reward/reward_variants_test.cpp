@@ -19,7 +19,6 @@ constexpr double pi = std::numbers::pi;
 /// Drives a reward with hand-made states: a step to `state` after `previous`.
 struct Driver {
   const task::Task& task;
-  int deadline;
   Vector action = Vector::Zero(6);
   bool reached = false;
 
@@ -27,7 +26,6 @@ struct Driver {
                         bool failure) {
     Transition tr;
     tr.t = t;
-    tr.deadline = deadline;
     tr.previous_state = &previous;
     tr.state = &state;
     tr.action = &action;
@@ -68,7 +66,7 @@ TEST(StlVariant, ValuesOnTheChainByHand) {
     RewardParameters p;
     p.stl_variant = k.variant;
     auto reward = make_reward(RewardKind::stl, chain, 5, p);
-    Driver d{chain, 5, Vector::Zero(1)};
+    Driver d{chain, Vector::Zero(1)};
     const Vector s0 = v1(0), s1 = v1(1), s2 = v1(0);
     reward->reset(s0);
     EXPECT_NEAR(reward->step(d.transition(1, s0, s1, false, false)), k.r1, 1e-12) << to_string(k.variant);
@@ -87,7 +85,7 @@ TEST(StlVariant, NormalizedDistancesOnTheDcMotorByHand) {
   RewardParameters p;
   p.stl_variant = StlVariant::predicate_normalized;
   auto reward = make_reward(RewardKind::stl, motor, 15, p);
-  Driver d{motor, 15, Vector::Zero(1)};
+  Driver d{motor, Vector::Zero(1)};
   Vector s0(3), far(3), centre(3);
   s0 << 0, 0, 0;
   far << pi, 0, 0;
@@ -123,7 +121,7 @@ TEST(TerminationRule, FloorsAndEarlyEndsByHand) {
   auto reward = make_reward(RewardKind::distance, reach, 15);
   ASSERT_TRUE(reward->step_floor().has_value());
   EXPECT_NEAR(*reward->step_floor(), floor, 1e-12);
-  Driver d{reach, 15};
+  Driver d{reach};
   Vector s0 = Vector::Zero(6), s1 = Vector::Zero(6);
   s1[0] = 1;
   reward->reset(s0);
@@ -182,7 +180,7 @@ TEST(TerminationRule, AnEarlyEndNeverPaysMoreThanStaying) {
       const int end = 1 + static_cast<int>(rng.uniform_index(deadline));
       std::vector<Vector> states = {draw(initial)};
       for (int t = 1; t < end; ++t) states.push_back(draw(rng.uniform() < 0.5 ? initial : limit));
-      Driver d{task, deadline};
+      Driver d{task};
       reward->reset(states[0]);
       double prefix = 0.0;
       for (int t = 1; t < end; ++t)

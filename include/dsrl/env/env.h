@@ -1,6 +1,7 @@
 #pragma once
-// The environment an agent sees (docs/SEMANTICS.md): task + reward + observation. It owns the episode
-// state; reset() starts an episode, step() advances it by one control period.
+// The environment an agent sees (docs/SEMANTICS.md): task + reward + observation. An EnvDefinition
+// fixes them (and the deadline) once; an Env plays episodes of a shared definition and owns only
+// the episode state: reset() starts an episode, step() advances it by one control period.
 //
 // Episode semantics: s_0 from the initial box (not judged); at step t = 1..T the state s_t is judged.
 // A collision (s_t in an unsafe set) or a failure (s_t not finite or outside the state limit) ends
@@ -9,6 +10,7 @@
 // avoid part holds until the deadline.
 
 #include <Eigen/Core>
+#include <memory>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -45,6 +47,11 @@ struct EnvConfig {
   std::optional<Box> observation_scale;
 };
 
+/// The deadline T an environment of `task` plays to: `requested` if given, else the task's. The one
+/// place that default is taken (EnvDefinition, and run configurations as they are resolved).
+/// @throws InvalidArgument if requested is < 1.
+int resolve_deadline(const task::Task& task, const std::optional<int>& requested);
+
 /// The discount docs/SEMANTICS.md prescribes: 1 for ds/ds-pac on observations with time, else 0.99.
 double default_gamma(reward::RewardKind reward, ObservationKind observation);
 
@@ -67,18 +74,22 @@ struct EpisodeSummary {
   int steps = 0;
 };
 
-class Env {
+/// What an environment is, fixed once (Drake's System to Env's Context): the task, the reward,
+/// the observation kind and scale, the clipping, and the deadline T, resolved here and nowhere
+/// else (EnvConfig::deadline, else the task's). Immutable, so one definition is shared by every
+/// Env that plays episodes of it: vectorized and parallel rollouts hold one
+/// std::shared_ptr<const EnvDefinition> and an Env each.
+class EnvDefinition {
  public:
   /// @throws InvalidArgument if a deadline is given and is < 1, the reward does not apply to the
   /// task, or an observation scale has another dimension than the state or a zero width.
-  Env(task::Task task, EnvConfig config);
-  Env(const Env& other);
-  Env& operator=(const Env& other);
-  Env(Env&&) noexcept;
-  Env& operator=(Env&&) noexcept;
-  ~Env();
+  EnvDefinition(task::Task task, EnvConfig config);
+  EnvDefinition(const EnvDefinition&) = delete;
+  EnvDefinition& operator=(const EnvDefinition&) = delete;
+  ~EnvDefinition();
 
   const task::Task& task() const { return task_; }
+  /// The configuration it was made from, its deadline set to deadline().
   const EnvConfig& config() const { return config_; }
   int deadline() const { return deadline_; }
   int observation_dim() const { return observation_dim_; }
@@ -87,7 +98,7 @@ class Env {
   int action_dim() const { return task_.actions().dim(); }
   /// Discrete actions: how many (0 for continuous).
   int num_actions() const { return task_.actions().size(); }
-  /// Continuous action bounds; step() clips to them unless config().clip_actions is false.
+  /// Continuous action bounds; Env::step clips to them unless config().clip_actions is false.
   const Vector& action_low() const { return task_.actions().bounds().low(); }
   const Vector& action_high() const { return task_.actions().bounds().high(); }
   double default_gamma() const { return env::default_gamma(config_.reward, config_.observation); }
@@ -96,6 +107,48 @@ class Env {
   const Box& observation_scale() const {
     return config_.observation_scale ? *config_.observation_scale : task_.observation_box();
   }
+  /// The reward as an episode starts it; every Env plays its own copy (a reward keeps the
+  /// episode's balance).
+  const reward::Reward& reward() const { return *reward_; }
+
+ private:
+  friend class Env;
+  task::Task task_;
+  EnvConfig config_;
+  int deadline_;
+  std::unique_ptr<const reward::Reward> reward_;
+  int observation_dim_;
+  Vector scale_center_, scale_half_width_;  ///< observation_scale(), to scale without allocating
+};
+
+/// One episode of a definition: the state, the reward's balance, the clock and the summary. Copies
+/// share the definition and copy only this episode state.
+class Env {
+ public:
+  /// A fresh environment (no episode started) of a shared definition.
+  /// @throws InvalidArgument if definition is null.
+  explicit Env(std::shared_ptr<const EnvDefinition> definition);
+  /// Env(std::make_shared<const EnvDefinition>(task, config)). @throws as EnvDefinition.
+  Env(task::Task task, EnvConfig config);
+  Env(const Env& other);
+  Env& operator=(const Env& other);
+  Env(Env&&) noexcept;
+  Env& operator=(Env&&) noexcept;
+  ~Env();
+
+  /// The definition this environment plays (Env(env.definition()) is another episode of it).
+  const std::shared_ptr<const EnvDefinition>& definition() const { return definition_; }
+  const task::Task& task() const { return definition_->task(); }
+  const EnvConfig& config() const { return definition_->config(); }
+  int deadline() const { return definition_->deadline(); }
+  int observation_dim() const { return definition_->observation_dim(); }
+  bool discrete_actions() const { return definition_->discrete_actions(); }
+  int action_dim() const { return definition_->action_dim(); }
+  int num_actions() const { return definition_->num_actions(); }
+  const Vector& action_low() const { return definition_->action_low(); }
+  const Vector& action_high() const { return definition_->action_high(); }
+  double default_gamma() const { return definition_->default_gamma(); }
+  const Box& observation_scale() const { return definition_->observation_scale(); }
 
   /// Starts an episode from a state drawn uniformly from the initial box.
   void reset(Rng& rng);
@@ -131,15 +184,11 @@ class Env {
   StepResult advance(const Vector& plant_input);
   void write_observation();
 
-  task::Task task_;
-  EnvConfig config_;
-  int deadline_;
-  int observation_dim_;
-  std::unique_ptr<reward::Reward> reward_;
+  std::shared_ptr<const EnvDefinition> definition_;
+  std::unique_ptr<reward::Reward> reward_;  ///< the definition's reward, with this episode's state
   // Episode state, allocated once in the constructor.
   Vector state_, next_state_, action_, observation_;
   std::vector<double> history_;  ///< rewards paid before the first reach (R-MDP), zeros after
-  Vector scale_center_, scale_half_width_;  ///< observation_scale(), kept to scale without allocating
   int t_ = 0;
   bool started_ = false;
   bool done_ = false;

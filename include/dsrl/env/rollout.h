@@ -34,7 +34,8 @@ struct Trajectory {
 /// Buffers of a batched rollout, sized once for `capacity` environments and reused.
 class RolloutScratch {
  public:
-  RolloutScratch(const Env& prototype, int capacity);
+  /// Sized for environments of env's definition.
+  RolloutScratch(const Env& env, int capacity);
   int capacity() const { return static_cast<int>(observations_.cols()); }
 
  private:
@@ -64,10 +65,11 @@ EpisodeSummary rollout(Env& env, Policy& policy, const Eigen::Ref<const Vector>&
 std::vector<EpisodeSummary> play_episodes(Env& env, Policy& policy, Rng& rng, int episodes,
                                           std::vector<Trajectory>* trajectories = nullptr);
 
-/// One episode from each of `states`, in copies of `prototype`, in batches of kMaxPolicyBatch
-/// (one policy call per step per batch); trajectories[i] gets episode i's if trajectories is given.
+/// One episode from each of `states`, in batches of kMaxPolicyBatch environments that share env's
+/// definition (one policy call per step per batch); trajectories[i] gets episode i's if
+/// trajectories is given. env itself is not stepped.
 /// @throws InvalidArgument if states is empty; rethrows what the policy or env throws.
-std::vector<EpisodeSummary> rollout_states(const Env& prototype, Policy& policy,
+std::vector<EpisodeSummary> rollout_states(const Env& env, Policy& policy,
                                            std::span<const Vector> states,
                                            std::vector<Trajectory>* trajectories = nullptr);
 
@@ -93,13 +95,14 @@ struct ClosedLoop {
 /// The closed loop of `policy` from x0 as simulators and verifiers define it: `steps` control
 /// periods in which nothing ends the loop but a state that is not finite — an unsafe state or one
 /// outside the limits is marked, and the loop goes on. Actions are clipped to the box only if
-/// prototype.config().clip_actions. The policy sees prototype's observation; observations with
-/// time or memory (time, rmdp, rmdp-compact) exist only while the episode lasts, so for them the
-/// loop ends with the episode (at T at the latest, earlier at a collision or failure). The rewards
-/// and the episode's summary are those of a copy of prototype playing the same actions.
+/// env.config().clip_actions. The policy sees the observation of env's definition; observations
+/// with time or memory (time, rmdp, rmdp-compact) exist only while the episode lasts, so for them
+/// the loop ends with the episode (at T at the latest, earlier at a collision or failure). The
+/// rewards and the episode's summary are those of an episode of env's definition playing the same
+/// actions (env itself is not stepped).
 /// @throws InvalidArgument if steps < 0, or x0 has the wrong size or is not finite; rethrows what
 /// the policy throws.
-ClosedLoop closed_loop(const Env& prototype, Policy& policy, const Eigen::Ref<const Vector>& x0,
+ClosedLoop closed_loop(const Env& env, Policy& policy, const Eigen::Ref<const Vector>& x0,
                        int steps);
 
 /// Replays plant inputs (continuous tasks) or action indices (discrete tasks) from s0 until the

@@ -77,14 +77,15 @@ void write_episodes_csv(std::ostream& out, const std::vector<Vector>& states,
 /// @throws InvalidArgument if points < 1.
 std::vector<Vector> evaluation_states(const task::Task& task, int points, std::uint64_t seed);
 
-/// Rolls the policy out from each evaluation state in copies of `prototype` (its task, reward,
-/// observation and deadline). @throws InvalidArgument if points or threads < 1, confidence is not
-/// in (0, 1), or the factory returns nothing; rethrows what the policy throws.
-EvaluationResult evaluate(const env::Env& prototype, const env::PolicyFactory& policy,
+/// Rolls the policy out from each evaluation state in environments that share env's definition
+/// (its task, reward, observation and deadline; env itself is not stepped). @throws
+/// InvalidArgument if points or threads < 1, confidence is not in (0, 1), or the factory returns
+/// nothing; rethrows what the policy throws.
+EvaluationResult evaluate(const env::Env& env, const env::PolicyFactory& policy,
                           const EvaluationConfig& config);
 
 /// The same on given initial states.
-EvaluationResult evaluate_states(const env::Env& prototype, const env::PolicyFactory& policy,
+EvaluationResult evaluate_states(const env::Env& env, const env::PolicyFactory& policy,
                                  const std::vector<Vector>& states, const EvaluationConfig& config);
 
 }  // namespace dsrl::eval

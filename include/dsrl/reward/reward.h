@@ -66,10 +66,10 @@ struct RewardParameters {
   bool termination_penalty = true;
 };
 
-/// What happened at step t (1-based): s_{t-1} -> s_t under action a_{t-1}.
+/// What happened at step t (1-based): s_{t-1} -> s_t under action a_{t-1}. The deadline is the
+/// reward's own, given once to make_reward.
 struct Transition {
   int t = 0;
-  int deadline = 0;
   const Vector* previous_state = nullptr;
   const Vector* state = nullptr;  ///< s_t; for a failure, the last valid state s_{t-1}
   const Vector* action = nullptr;
