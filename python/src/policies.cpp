@@ -149,7 +149,7 @@ class PythonPolicy final : public env::Policy {
 
 /// dsrl.Policy: a policy that runs in C++, with what it knows about the environment it acts in.
 struct PolicyHandle {
-  std::string kind;  ///< "sac", "dgpq", "onnx"
+  std::string kind;  ///< the learner of a run (run::agent_names()) or "onnx"
   env::PolicyFactory factory;
   int observation_dim = 0;
   int action_rows = 0;  ///< action_dim, or 1 for discrete indices

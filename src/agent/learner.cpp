@@ -54,7 +54,7 @@ PolicyModel read_policy(ArchiveReader& in) {
   model.observation_dim = in.get<std::int32_t>("observation size");
   if (model.observation_dim < 1 || model.observation_dim > (1 << 20))
     in.fail("observation size", fmt::format("is {}", model.observation_dim));
-  if (model.algorithm == "sac") {
+  if (model.algorithm == kSacName) {
     auto p = std::make_shared<const SacPolicyParameters>(read_sac_policy(in));
     if (p->actor.input_size() != model.observation_dim)
       in.fail("actor", fmt::format("takes {} inputs, the policy's observation has {}",
@@ -65,7 +65,7 @@ PolicyModel read_policy(ArchiveReader& in) {
           p, std::make_unique<SacActorPolicy>(p->actor, p->action_low, p->action_high,
                                               env::kMaxPolicyBatch));
     };
-  } else if (model.algorithm == "dgpq") {
+  } else if (model.algorithm == kDgpqName) {
     auto p = std::make_shared<const DgpqPolicyParameters>(read_dgpq_policy(in));
     if (p->envelopes.front().input_dim() != model.observation_dim)
       in.fail("envelope dimension", fmt::format("is {}, the policy's observation has {}",

@@ -112,7 +112,7 @@ void apply_preset(std::string_view name, run::RunConfig& config) {
 run::RunConfig pac_run_config() {
   run::RunConfig c;
   c.task = "dcmotor-discrete";
-  c.agent = "dgpq";
+  c.agent = agent::kDgpqName;
   c.reward = "ds-pac";
   c.obs = "rmdp-compact";
   c.episodes = 50;

@@ -15,6 +15,7 @@
 #include "dsrl/core/error.h"
 #include "dsrl/core/output_directory.h"
 #include "dsrl/core/toml.h"
+#include "dsrl/run/agents.h"
 #include "dsrl/run/directory.h"
 #include "dsrl/task/registry.h"
 #include "sweep_internal.h"
@@ -24,15 +25,6 @@ namespace dsrl::experiment {
 namespace fs = std::filesystem;
 
 namespace {
-
-template <class T>
-struct is_optional : std::false_type {};
-template <class T>
-struct is_optional<std::optional<T>> : std::true_type {};
-template <class T>
-struct is_vector : std::false_type {};
-template <class T>
-struct is_vector<std::vector<T>> : std::true_type {};
 
 struct FieldKind {
   bool list = false;
@@ -45,7 +37,7 @@ const std::map<std::string, FieldKind>& field_kinds() {
     run::RunConfig c;
     run::visit_fields(c, [&](const run::FieldInfo& f, const auto& value) {
       using T = std::decay_t<decltype(value)>;
-      out[std::string(f.name)] = FieldKind{is_vector<T>::value, f.role};
+      out[std::string(f.name)] = FieldKind{run::is_list_field<T>, f.role};
     });
     return out;
   }();
@@ -128,16 +120,6 @@ std::string manifest_line(const SweepEntry& e) {
   j["config"] = config_to_json(e.config);
   j["evaluation"] = evaluation_json(e.evaluation);
   return j.dump() + "\n";
-}
-
-// The first optional that resolved() fills and this config lacks, if any.
-std::string unresolved_field(const run::RunConfig& c) {
-  if (!c.deadline) return "deadline";
-  if (!c.gamma) return "gamma";
-  if (!c.eval_every) return "eval-every";
-  if (c.agent == "sac" && !c.target_entropy) return "target-entropy";
-  if (c.agent == "dgpq" && !c.episodes) return "episodes";
-  return "";
 }
 
 std::string last_line(const std::string& text) {
@@ -253,7 +235,7 @@ nlohmann::ordered_json config_to_json(const run::RunConfig& config) {
   run::visit_fields(config, [&](const run::FieldInfo& f, const auto& value) {
     using T = std::decay_t<decltype(value)>;
     if (!run::field_applies(f.scope, config)) return;
-    if constexpr (is_optional<T>::value) {
+    if constexpr (run::is_optional_field<T>) {
       if (value) j[std::string(f.name)] = *value;
     } else {
       j[std::string(f.name)] = value;
@@ -336,7 +318,7 @@ Sweep Sweep::open(const std::string& dir) {
     }
     e.evaluation = j.contains("evaluation") ? evaluation_from_json(j["evaluation"], where)
                                             : SweepEvaluation{};
-    const std::string missing = unresolved_field(e.config);
+    const std::string missing = run::unresolved_field(e.config);
     if (!missing.empty())
       throw Error(fmt::format("{}: the config is not resolved (it lacks '{}'); write manifests with "
                               "dsrl sweep plan",
@@ -467,9 +449,10 @@ DoneCheck check_done(const Sweep& sweep, std::size_t index) {
         shown, hash.empty() ? "none" : hash, index);
     return out;
   }
-  const bool at_budget = e.config.agent == "sac"
-                             ? record.value("step", std::int64_t{-1}) == e.config.steps
-                             : record.value("episodes", std::int64_t{-1}) == e.config.episodes;
+  const run::AgentDescriptor& agent = run::agent_descriptor(e.config.agent);
+  const bool at_budget = agent.progress(record.value("step", std::int64_t{-1}),
+                                        record.value("episodes", std::int64_t{-1})) ==
+                         agent.budget(e.config);
   if (!at_budget) return out;
   const bool same_evaluation =
       record.value("points", -1) == e.evaluation.points &&

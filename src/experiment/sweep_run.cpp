@@ -17,6 +17,7 @@
 #include "dsrl/core/error.h"
 #include "dsrl/core/output_directory.h"
 #include "dsrl/experiment/jobs.h"
+#include "dsrl/run/agents.h"
 #include "dsrl/run/directory.h"
 #include "dsrl/run/evaluate.h"
 #include "dsrl/run/train.h"
@@ -72,11 +73,10 @@ eval::EvaluationConfig evaluation_config(const SweepEvaluation& e) {
 // A worker killed between writing the final checkpoint and the policy beside it leaves an older
 // policy; the checkpoint has the final learner, so the policy is written again from it.
 void ensure_final_policy(const SweepEntry& entry, const run::RunDirectory& dir) {
-  const std::int64_t budget = entry.config.agent == "sac" ? entry.config.steps
-                                                           : entry.config.episodes.value_or(0);
+  const run::AgentDescriptor& agent = run::agent_descriptor(entry.config.agent);
   if (dir.has_policy()) {
     const run::PolicyHeader h = dir.read_policy_header();
-    if ((entry.config.agent == "sac" ? h.steps : h.episodes) == budget) return;
+    if (agent.progress(h.steps, h.episodes) == agent.budget(entry.config)) return;
   }
   const run::RunTask task = dir.read_task(entry.config);
   const env::Env env(task.task, run::env_config(entry.config));

@@ -13,6 +13,7 @@
 #include "dsrl/core/error.h"
 #include "dsrl/core/toml.h"
 #include "dsrl/reward/reward.h"
+#include "dsrl/run/agents.h"
 #include "dsrl/task/registry.h"
 
 namespace dsrl::run {
@@ -25,7 +26,8 @@ double gamma_or_default(const RunConfig& c) {
                                              env::parse_observation_kind(c.obs)));
 }
 
-// Every SAC setting of a run config but the defaults that need the task (target entropy).
+}  // namespace
+
 agent::SacConfig sac_settings(const RunConfig& c) {
   agent::SacConfig s;
   s.hidden = c.hidden;
@@ -48,14 +50,7 @@ agent::SacConfig sac_settings(const RunConfig& c) {
   return s;
 }
 
-template <class T>
-struct is_optional : std::false_type {};
-template <class T>
-struct is_optional<std::optional<T>> : std::true_type {};
-template <class T>
-struct is_vector : std::false_type {};
-template <class T>
-struct is_vector<std::vector<T>> : std::true_type {};
+namespace {
 
 // ---- writing -----------------------------------------------------------------------------------
 
@@ -81,7 +76,7 @@ std::string value_text(const std::vector<T>& v) {
 
 template <class T>
 bool has_value(const T& v) {
-  if constexpr (is_optional<T>::value) {
+  if constexpr (is_optional_field<T>) {
     return v.has_value();
   } else {
     return true;
@@ -89,7 +84,7 @@ bool has_value(const T& v) {
 }
 template <class T>
 std::string field_text(const T& v) {
-  if constexpr (is_optional<T>::value) {
+  if constexpr (is_optional_field<T>) {
     return value_text(*v);
   } else {
     return value_text(v);
@@ -183,13 +178,11 @@ std::string fields_text(const RunConfig& c, bool with_budget) {
 }  // namespace
 
 bool field_applies(FieldScope scope, const RunConfig& config) {
-  switch (scope) {
-    case FieldScope::common: return true;
-    case FieldScope::sac: return config.agent == "sac";
-    case FieldScope::dgpq: return config.agent == "dgpq";
-    case FieldScope::guided: return config.agent == "sac" && config.guide != "none";
-  }
-  return false;
+  if (scope == FieldScope::common) return true;
+  const AgentDescriptor* agent = find_agent(config.agent);
+  if (agent == nullptr) return false;
+  if (scope == FieldScope::guided) return agent->guided && config.guide != "none";
+  return agent->fields == scope;
 }
 
 std::vector<std::string> field_names() {
@@ -201,7 +194,7 @@ std::vector<std::string> field_names() {
 
 void RunConfig::validate() const {
   require(!task.empty(), "train: --task is required (or --config / --resume with a config.toml)");
-  require(agent == "sac" || agent == "dgpq", "agent must be sac or dgpq (got '{}')", agent);
+  const AgentDescriptor& learner = agent_descriptor(agent);
   reward::parse_reward_kind(reward);
   env::parse_observation_kind(obs);
   require(!deadline || *deadline >= 1, "deadline must be >= 1 (got {})", deadline.value_or(0));
@@ -254,13 +247,19 @@ void RunConfig::validate() const {
   // is loaded.
   require(guide == "none" || guide == "witnesses", "guide must be none or witnesses (got '{}')",
           guide);
-  require(guide == "none" || agent == "sac", "guide witnesses applies to --agent sac");
+  if (guide != "none" && !learner.guided) {
+    std::vector<std::string_view> guided;
+    for (const AgentDescriptor& a : agents())
+      if (a.guided) guided.push_back(a.name);
+    throw InvalidArgument(
+        fmt::format("guide witnesses applies to --agent {}", fmt::join(guided, " or ")));
+  }
   require(guide_points >= 1, "guide-points must be >= 1 (got {})", guide_points);
   require(guide_starts >= 1, "guide-starts must be >= 1 (got {})", guide_starts);
   require(guide_iterations >= 1, "guide-iterations must be >= 1 (got {})", guide_iterations);
   require(curriculum_share >= 0 && curriculum_share <= 1,
           "curriculum-share must be in [0, 1] (got {})", curriculum_share);
-  if (agent == "sac") sac_settings(*this).validate();
+  learner.validate(*this);
 }
 
 RunConfig resolved(const RunConfig& config, const task::Task& task) {
@@ -271,12 +270,24 @@ RunConfig resolved(const RunConfig& config, const task::Task& task) {
   if (reward::has_step_cost(reward::parse_reward_kind(c.reward)) && !c.termination_penalty)
     c.termination_penalty = true;
   c.gamma = gamma_or_default(c);
-  if (!c.eval_every) c.eval_every = c.agent == "sac" ? 5000 : 2;
-  if (c.agent == "dgpq" && !c.episodes)
-    c.episodes = std::max<std::int64_t>(1, c.steps / *c.deadline);
-  if (c.agent == "sac" && !c.target_entropy)
-    c.target_entropy = -static_cast<double>(task.actions().dim());
+  const AgentDescriptor& agent = agent_descriptor(c.agent);
+  if (!c.eval_every) c.eval_every = agent.default_eval_every;
+  agent.resolve(c, task);
   return c;
+}
+
+std::string unresolved_field(const RunConfig& config) {
+  std::vector<std::string_view> names = {"deadline", "gamma", "eval-every"};
+  if (const AgentDescriptor* agent = find_agent(config.agent))
+    names.insert(names.end(), agent->task_defaults.begin(), agent->task_defaults.end());
+  for (std::string_view name : names) {
+    bool missing = false;
+    visit_fields(config, [&](const FieldInfo& f, const auto& value) {
+      if (f.name == name) missing = !has_value(value);
+    });
+    if (missing) return std::string(name);
+  }
+  return "";
 }
 
 std::string to_toml(const RunConfig& config, std::string_view comment) {

@@ -4,6 +4,7 @@
 #include <fmt/ranges.h>
 
 #include "dsrl/core/error.h"
+#include "dsrl/run/agents.h"
 #include "dsrl/task/toml.h"
 
 namespace dsrl::run {
@@ -81,7 +82,7 @@ LoadedRun open_run(const std::string& dir_path, const std::optional<std::string>
   require(policy.observation_dim == env.observation_dim(),
           "run '{}': its policy takes {} inputs, its environment gives {}", dir_path,
           policy.observation_dim, env.observation_dim());
-  require((policy.algorithm == "dgpq") == env.discrete_actions(),
+  require(agent_descriptor(policy.algorithm).discrete_actions == env.discrete_actions(),
           "run '{}': a {} policy cannot act on task '{}' ({} actions)", dir_path, policy.algorithm,
           env.task().name(), env.discrete_actions() ? "discrete" : "continuous");
   return LoadedRun{dir_path,         std::move(config), identity, std::move(notes),

@@ -8,13 +8,10 @@
 #include <cstdio>
 #include <limits>
 
-#include "dsrl/agent/dgpq.h"
-#include "dsrl/agent/dgpq_theorem.h"
-#include "dsrl/agent/sac_learner.h"
-#include "dsrl/controller/policy.h"
 #include "dsrl/core/error.h"
 #include "dsrl/core/output_directory.h"
 #include "dsrl/eval/evaluate.h"
+#include "dsrl/run/agents.h"
 #include "dsrl/run/guide.h"
 #include "dsrl/run/progress.h"
 #include "dsrl/task/registry.h"
@@ -181,21 +178,15 @@ class RunKeeper final : public agent::Callback {
 
 std::unique_ptr<agent::Learner> make_learner(const RunConfig& config, const env::Env& env,
                                              std::vector<agent::Demonstration> demonstrations) {
-  if (config.agent == "sac") {
-    require(!env.discrete_actions(),
-            "train: sac needs continuous actions; task '{}' has a discrete action set (use "
-            "--agent dgpq)",
-            env.task().name());
-    agent::SacGuide guide;
-    if (config.guide == "witnesses") guide = sac_guide(config, env.task(), std::move(demonstrations));
-    return std::make_unique<agent::SacLearner>(env, sac_config(config, env.task()), config.seed,
-                                               config.steps, std::move(guide));
-  }
-  require(env.discrete_actions(),
-          "train: --agent dgpq needs a task with a discrete action set; '{}' has continuous "
-          "actions (use --agent sac)",
-          env.task().name());
-  return std::make_unique<agent::DgpqLearner>(env, dgpq_config(config), config.seed);
+  const AgentDescriptor& descriptor = agent_descriptor(config.agent);
+  auto actions = [](bool discrete) {
+    return discrete ? "a discrete action set" : "continuous actions";
+  };
+  require(descriptor.discrete_actions == env.discrete_actions(),
+          "train: --agent {} needs a task with {}; '{}' has {} (use --agent {})", descriptor.name,
+          actions(descriptor.discrete_actions), env.task().name(), actions(env.discrete_actions()),
+          agent_for_actions(env.discrete_actions()).name);
+  return descriptor.make(config, env, std::move(demonstrations));
 }
 
 TrainSummary train(const RunConfig& given, const RunDirectory& dir, const TrainOptions& options) {
@@ -212,7 +203,8 @@ TrainSummary train(const RunConfig& given, const RunDirectory& dir, const TrainO
   if (config.guide == "witnesses" && !options.resume) search = search_demonstrations(config, env.task());
   std::unique_ptr<agent::Learner> learner =
       make_learner(config, env, std::move(search.demonstrations));
-  const std::int64_t until = config.agent == "sac" ? config.steps : *config.episodes;
+  const AgentDescriptor& descriptor = agent_descriptor(config.agent);
+  const std::int64_t until = descriptor.budget(config);
   // Taken once the configuration is known to fit, so that a bad one leaves no directory behind.
   OutputDirectory out = OutputDirectory::open(
       dir.path(),
@@ -252,9 +244,6 @@ TrainSummary train(const RunConfig& given, const RunDirectory& dir, const TrainO
   learner->learn(until, &keeper);
 
   TrainSummary s;
-  if (config.agent == "sac") {
-    if (std::optional<std::string> note = controller::export_limitation(env.task())) s.notes.push_back(*note);
-  }
   s.algorithm = learner->algorithm();
   s.unit = agent::to_string(learner->unit());
   s.steps = learner->counters().steps;
@@ -274,18 +263,9 @@ TrainSummary train(const RunConfig& given, const RunDirectory& dir, const TrainO
   s.metrics = keeper.last_metrics();
   s.guide_points = search.points;
   s.guide_s = search.seconds;
-  if (config.agent == "dgpq")
-  {
-    s.assumptions = agent::dgpq_assumption_report(env, dgpq_config(config), config.pac_epsilon,
-                                                  config.pac_delta);
-    for (const auto& [name, value] : s.metrics) {
-      if (name != "lipschitz_lower_bound" || value <= 0.0) continue;
-      s.assumptions.push_back(fmt::format(
-          "{}: L_Q = {} against {:.4g}, the lower bound on Q*'s Lipschitz constant from this run's "
-          "terminal samples",
-          value > config.lipschitz ? "not met" : "not refuted", config.lipschitz, value));
-    }
-  }
+  AgentReport report = descriptor.report(config, env, s.metrics);
+  s.notes = std::move(report.notes);
+  s.assumptions = std::move(report.assumptions);
   return s;
 }
 

@@ -25,6 +25,9 @@
 
 namespace dsrl::agent {
 
+/// The algorithm's name: DgpqLearner::algorithm(), the run configurations' agent.
+inline constexpr std::string_view kDgpqName = "dgpq";
+
 struct DgpqConfig {
   DgpqParameters learner;
   /// Take learner.v_max from Theorem V.4 (or R_reach when relative_to_balance) instead of as given.
@@ -65,7 +68,7 @@ class DgpqLearner final : public Learner {
   /// @throws InvalidArgument if the env's actions are continuous or the config is invalid.
   DgpqLearner(const env::Env& env, const DgpqConfig& config, std::uint64_t seed);
 
-  std::string algorithm() const override { return "dgpq"; }
+  std::string algorithm() const override { return std::string(kDgpqName); }
   ProgressUnit unit() const override { return ProgressUnit::episode; }
   const LearnerCounters& counters() const override { return counters_; }
   const env::Env& environment() const override { return env_; }

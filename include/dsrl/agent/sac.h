@@ -14,6 +14,7 @@
 #include <cstdint>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "dsrl/core/random.h"
@@ -22,6 +23,9 @@
 #include "dsrl/nn/squashed_gaussian.h"
 
 namespace dsrl::agent {
+
+/// The algorithm's name: SacLearner::algorithm(), the run configurations' agent.
+inline constexpr std::string_view kSacName = "sac";
 
 /// Hyper-parameters; the defaults are SB3's SAC defaults.
 struct SacConfig {

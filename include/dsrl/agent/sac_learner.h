@@ -55,7 +55,7 @@ class SacLearner final : public Learner {
              std::int64_t planned_steps, SacGuide guide = {});
   ~SacLearner() override;
 
-  std::string algorithm() const override { return "sac"; }
+  std::string algorithm() const override { return std::string(kSacName); }
   ProgressUnit unit() const override { return ProgressUnit::step; }
   const LearnerCounters& counters() const override { return counters_; }
   const env::Env& environment() const override { return env_; }

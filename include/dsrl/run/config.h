@@ -44,7 +44,7 @@ struct RunConfig {
   std::optional<int> deadline;
   std::string reward = "ds";
   std::string obs = "rmdp-compact";
-  std::string agent = "sac";
+  std::string agent{agent::kSacName};  ///< a learner of run/agents.h
   std::uint64_t seed = 0;
   double reach_reward = 10.0;
   double fail_reward = -10.0;
@@ -106,6 +106,17 @@ struct RunConfig {
   /// @throws InvalidArgument naming the first field that is wrong and how.
   void validate() const;
 };
+
+/// The kinds of value visit_fields passes: std::optional<T> for a field whose default depends on
+/// other fields or the task (unset until resolved), std::vector<T> for a list.
+template <class T>
+inline constexpr bool is_optional_field = false;
+template <class T>
+inline constexpr bool is_optional_field<std::optional<T>> = true;
+template <class T>
+inline constexpr bool is_list_field = false;
+template <class T>
+inline constexpr bool is_list_field<std::vector<T>> = true;
 
 /// Calls visitor(FieldInfo, member) for every field, in the order config.toml lists them.
 template <class Config, class Visitor>
@@ -253,6 +264,9 @@ bool field_applies(FieldScope scope, const RunConfig& config);
 /// config with every default that depends on other fields made explicit (see the file comment);
 /// `task` is the task the config names. @throws InvalidArgument as validate().
 RunConfig resolved(const RunConfig& config, const task::Task& task);
+/// The first field that resolved() fills and `config` lacks (its TOML name), or "" if none: the
+/// deadline, gamma, eval-every and its agent's task_defaults (run/agents.h).
+std::string unresolved_field(const RunConfig& config);
 
 /// The TOML text of every field (unset optionals are left out), with a comment line on top.
 std::string to_toml(const RunConfig& config, std::string_view comment = "");
@@ -278,6 +292,9 @@ std::vector<std::string> result_differences(const RunConfig& a, const RunConfig&
 
 /// What the run trains on, built from a (resolved) config and its task.
 env::EnvConfig env_config(const RunConfig& config);
+/// The SAC settings of a config, but for the target entropy's default (-dim(A), which needs the
+/// task): sac_config() fills it.
+agent::SacConfig sac_settings(const RunConfig& config);
 agent::SacConfig sac_config(const RunConfig& config, const task::Task& task);
 agent::DgpqConfig dgpq_config(const RunConfig& config);
 
