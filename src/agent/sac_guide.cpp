@@ -28,6 +28,8 @@ void GuideConfig::validate() const {
           curriculum_window);
   require(curriculum_success > 0 && curriculum_success <= 1,
           "guide: curriculum-success must be in (0, 1], got {}", curriculum_success);
+  require(correction_probes >= 1, "guide: correction-probes must be >= 1, got {}",
+          correction_probes);
   require(capacity >= 1, "guide: the demonstration buffer's capacity must be >= 1, got {}",
           capacity);
 }
@@ -59,7 +61,8 @@ std::vector<std::string> SacLearner::metric_names() const {
   std::vector<std::string> names = {"train_return", "critic_loss", "actor_loss",
                                     "ent_coef",     "ent_coef_loss", "updates"};
   if (guide_) {
-    for (const char* n : {"bc_loss", "bc_accepted", "demo_transitions", "curriculum", "corrections"})
+    for (const char* n : {"bc_loss", "bc_accepted", "demo_transitions", "curriculum",
+                          "corrections", "correction_searches"})
       names.emplace_back(n);
   }
   return names;
@@ -74,7 +77,8 @@ std::vector<Metric> SacLearner::guide_metrics() const {
           {"bc_accepted", mean(window_.bc_accepted)},
           {"demo_transitions", static_cast<double>(guide_->buffer.size())},
           {"curriculum", guide_->curriculum_running() ? guide_->distance : nan},
-          {"corrections", static_cast<double>(guide_->corrections)}};
+          {"corrections", static_cast<double>(guide_->corrections)},
+          {"correction_searches", static_cast<double>(guide_->searches)}};
 }
 
 env::EpisodeSummary SacLearner::replay_demonstration(const Vector& s0,
@@ -107,7 +111,10 @@ void SacLearner::start_episode() {
       guide_->rng.uniform() < guide_->config.curriculum_share) {
     Guided& g = *guide_;
     const auto d = static_cast<std::size_t>(g.rng.uniform_index(g.starts.size()));
-    const int from = std::max(0, g.reach[d] - g.distance);
+    // Every step before the first reach, not only the curriculum's distance: a task that needs a
+    // detour is learnt from its early steps too, and the distance alone stalls where the policy
+    // cannot yet follow a demonstration from far back.
+    const int from = static_cast<int>(g.rng.uniform_index(g.reach[d]));
     const Demonstration& demo = g.starts[d];
     env_.reset(demo.s0);
     for (int k = 0; k < from; ++k) {
@@ -142,29 +149,47 @@ void SacLearner::end_guided_episode() {
     }
   }
   if (safe || !g.config.corrections || !g.demonstrator) return;
-  // A state the policy went through (its own steps, not a replayed start), with the episode's
-  // time, balance and reached flag as they were there.
+  // A state the policy went through (its own steps, not a replayed start). The later the state,
+  // the likelier the episode is lost there already, so a failed search asks again halfway back.
   const int steps = env_.t();
   if (steps <= g.start_step) return;
-  const int t = g.start_step + static_cast<int>(g.rng.uniform_index(steps - g.start_step));
-  const int act_dim = env_.action_dim();
+  int t = g.start_step + static_cast<int>(g.rng.uniform_index(steps - g.start_step));
+  for (int probe = 0; probe < g.config.correction_probes; ++probe) {
+    if (correct_from(t)) {
+      ++g.corrections;
+      return;
+    }
+    if (t == g.start_step) return;
+    t = g.start_step + (t - g.start_step) / 2;
+  }
+}
+
+bool SacLearner::correct_from(int t) {
+  Guided& g = *guide_;
+  const int act_dim = env_.action_dim(), steps = env_.t();
+  // The episode's inputs up to t, then (as the warm start) the policy's own from t on, with the
+  // episode's time, balance and reached flag at t as they were.
   std::vector<Vector>& plan = g.plan;
-  plan.assign(static_cast<std::size_t>(t), Vector(act_dim));
-  for (int k = 0; k < t; ++k)
+  plan.assign(static_cast<std::size_t>(steps), Vector(act_dim));
+  for (int k = 0; k < steps; ++k)
     for (int i = 0; i < act_dim; ++i) plan[k](i) = episode_inputs_[k * act_dim + i];
   env::Env& env = g.replay_env;
   env.reset(episode_s0_);
-  for (const Vector& u : plan) env.step(u);
+  for (int k = 0; k < t; ++k) env.step(plan[k]);
   const Vector state = env.state();
   const bool reached = env.reached();
+  const int left = env_.deadline() - t;
   std::vector<Vector> continuation;
-  if (!g.demonstrator->continuation(state, env_.deadline() - t, reached, g.rng, continuation))
-    return;
-  if (static_cast<int>(continuation.size()) != env_.deadline() - t) return;
+  ++g.searches;
+  if (!g.demonstrator->continuation(state, left, reached,
+                                    std::span<const Vector>(plan).subspan(t), g.rng, continuation))
+    return false;
+  if (static_cast<int>(continuation.size()) != left) return false;
+  plan.resize(static_cast<std::size_t>(t));
   plan.insert(plan.end(), continuation.begin(), continuation.end());
-  if (!replay_demonstration(episode_s0_, plan, t, false).deadline_safe) return;
+  if (!replay_demonstration(episode_s0_, plan, t, false).deadline_safe) return false;
   replay_demonstration(episode_s0_, plan, t, true);
-  ++g.corrections;
+  return true;
 }
 
 void SacLearner::save_guide(ArchiveWriter& out) const {
@@ -177,6 +202,7 @@ void SacLearner::save_guide(ArchiveWriter& out) const {
   out.put<std::uint8_t>(g.from_demo ? 1 : 0);
   out.put<std::int32_t>(g.start_step);
   out.put(g.corrections);
+  out.put(g.searches);
   out.put(g.fixed);
   out.put<std::uint64_t>(g.starts.size());
   for (std::size_t d = 0; d < g.starts.size(); ++d) {
@@ -199,9 +225,11 @@ void SacLearner::load_guide(ArchiveReader& in) {
   g.from_demo = in.get<std::uint8_t>("episode start") != 0;
   g.start_step = in.get<std::int32_t>("episode start");
   g.corrections = in.get<std::int64_t>("corrections");
+  g.searches = in.get<std::int64_t>("correction searches");
   g.fixed = in.get<std::int64_t>("demonstration buffer");
   const int T = env_.deadline(), n = env_.task().state_dim(), m = env_.action_dim();
-  if (g.distance < 0 || g.start_step < 0 || g.start_step >= T || g.corrections < 0)
+  if (g.distance < 0 || g.start_step < 0 || g.start_step >= T || g.corrections < 0 ||
+      g.searches < g.corrections)
     in.fail("curriculum distance", "is out of range");
   const auto count = in.get<std::uint64_t>("demonstrations");
   if (count > kMaxDemonstrations || count > in.remaining())

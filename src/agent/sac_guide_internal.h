@@ -50,6 +50,7 @@ struct SacLearner::Guided {
   bool from_demo = false;
   int start_step = 0;
   std::int64_t corrections = 0;
+  std::int64_t searches = 0;  ///< the demonstrator's searches for corrections
   std::vector<Vector> plan;
   Eigen::VectorXf obs, next_obs, action;
 };

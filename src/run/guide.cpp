@@ -4,7 +4,9 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <chrono>
+#include <span>
 
 #include "dsrl/core/error.h"
 #include "dsrl/eval/optimal.h"
@@ -29,11 +31,13 @@ class WitnessDemonstrator final : public agent::Demonstrator {
   WitnessDemonstrator(const task::Task& task, eval::SearchBudget budget)
       : task_(task), budget_(budget) {}
 
-  bool continuation(const Vector& state, int steps_left, bool reached, Rng& rng,
+  bool continuation(const Vector& state, int steps_left, bool reached,
+                    std::span<const Vector> warm_start, Rng& rng,
                     std::vector<Vector>& inputs) override {
     query_.state = state;
     query_.steps_left = steps_left;
     query_.reached = reached;
+    query_.warm_start.assign(warm_start.begin(), warm_start.end());
     eval::PointResult r = eval::search_witness(task_, query_, rng, budget_);
     if (r.status != eval::PointStatus::witness) return false;
     inputs = std::move(r.actions);
@@ -81,8 +85,12 @@ agent::SacGuide sac_guide(const RunConfig& config, const task::Task& task,
   guide.config.curriculum_share = config.curriculum_share;
   guide.config.corrections = config.corrections;
   guide.demonstrations = std::move(demonstrations);
-  if (config.corrections)
-    guide.demonstrator = std::make_shared<WitnessDemonstrator>(task, search_budget(config));
+  if (config.corrections) {
+    // A failed episode's probes share one state's budget of the initial search.
+    eval::SearchBudget budget = search_budget(config);
+    budget.max_starts = std::max(1, budget.max_starts / guide.config.correction_probes);
+    guide.demonstrator = std::make_shared<WitnessDemonstrator>(task, budget);
+  }
   return guide;
 }
 

@@ -175,8 +175,11 @@ env::Env line() {
 // Towards 0 at full speed, then hold: deadline-safe from every state that can still reach.
 class TowardsZero final : public Demonstrator {
  public:
-  bool continuation(const Vector& state, int steps_left, bool /*reached*/, Rng& /*rng*/,
+  bool continuation(const Vector& state, int steps_left, bool /*reached*/,
+                    std::span<const Vector> warm_start, Rng& /*rng*/,
                     std::vector<Vector>& inputs) override {
+    // The policy's own inputs from `state`, never more than the steps left.
+    EXPECT_LE(static_cast<int>(warm_start.size()), steps_left);
     ++calls;
     inputs.clear();
     double x = state[0];
@@ -192,7 +195,7 @@ class TowardsZero final : public Demonstrator {
 Demonstration towards_zero(double x0) {
   Demonstration d{v({x0}), {}};
   Rng unused(0);
-  TowardsZero().continuation(d.s0, 6, false, unused, d.inputs);
+  TowardsZero().continuation(d.s0, 6, false, {}, unused, d.inputs);
   return d;
 }
 
@@ -272,6 +275,53 @@ TEST(SacGuide, AsksForCorrectionsAfterFailedEpisodesAndLearnsFromThem) {
   EXPECT_GT(learner.demonstrations()->size(), 12);
 }
 
+// Finds nothing; remembers what it was asked.
+class NeverFinds final : public Demonstrator {
+ public:
+  bool continuation(const Vector& /*state*/, int steps_left, bool /*reached*/,
+                    std::span<const Vector> warm_start, Rng& /*rng*/,
+                    std::vector<Vector>& /*inputs*/) override {
+    steps.push_back(steps_left);
+    warm.push_back(static_cast<int>(warm_start.size()));
+    return false;
+  }
+  std::vector<int> steps, warm;
+};
+
+TEST(SacGuide, AFailedCorrectionSearchAsksAgainHalfwayBackWithThePolicysInputs) {
+  auto teacher = std::make_shared<NeverFinds>();
+  SacGuide g = guide(teacher);
+  g.config.curriculum_share = 0;  // every episode starts at step 0 of the initial box
+  g.config.correction_probes = 2;
+  SacLearner learner(line(), guided_config(), 4, 300, g);
+  learner.learn(300);
+  ASSERT_FALSE(teacher->steps.empty());
+  // The line's episodes never end early (no unsafe set, no limits): every warm start is the
+  // policy's inputs from the asked state to the deadline, T - t of them.
+  for (std::size_t i = 0; i < teacher->steps.size(); ++i)
+    EXPECT_EQ(teacher->warm[i], teacher->steps[i]);
+  // Steps left after a failure at t > 0: the second probe asks at t / 2 (rounded down), so with
+  // T - t left first, T - floor(t / 2) next; a first probe at t = 0 (6 left) is not repeated.
+  int pairs = 0;
+  for (std::size_t i = 0; i < teacher->steps.size(); ++i) {
+    const int t = 6 - teacher->steps[i];
+    if (t == 0) continue;
+    ASSERT_LT(i + 1, teacher->steps.size());
+    EXPECT_EQ(teacher->steps[i + 1], 6 - t / 2);
+    ++pairs;
+    ++i;
+  }
+  EXPECT_GT(pairs, 0);
+  const auto metrics = learner.take_metrics();
+  const auto searches = std::find_if(metrics.begin(), metrics.end(), [](const Metric& m) {
+    return m.first == "correction_searches";
+  });
+  ASSERT_NE(searches, metrics.end());
+  EXPECT_EQ(searches->second, static_cast<double>(teacher->steps.size()));
+  g.config.correction_probes = 0;
+  EXPECT_THROW(SacLearner(line(), guided_config(), 4, 300, g), InvalidArgument);
+}
+
 TEST(SacGuide, SameStateWithOneOrTwoThreadsAndResumesExactly) {
   SacConfig c = guided_config();
   SacLearner full(line(), c, 7, 500, guide());
@@ -301,7 +351,7 @@ TEST(SacGuide, ADisabledGuideKeepsTheLearnersColumns) {
   EXPECT_EQ(a.demonstrations(), nullptr);
   EXPECT_EQ(a.metric_names().size(), 6u);
   SacLearner b(line(), guided_config(), 3, 200, guide());
-  EXPECT_EQ(b.metric_names().size(), 11u);
+  EXPECT_EQ(b.metric_names().size(), 12u);
 }
 
 }  // namespace

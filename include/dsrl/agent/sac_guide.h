@@ -6,13 +6,14 @@
 // deadline-safe continuation (on-policy corrections, as DAgger asks its expert). The
 // demonstrations are used as the literature on learning from demonstrations does: a share of every
 // batch (DDPGfD), a behaviour-cloning term filtered by the critics (Nair et al. 2018; SacConfig),
-// and episodes that start along a demonstration, at first shortly before it reaches the target and
-// further back as the policy succeeds from there (a reverse curriculum, Salimans & Chen 2018).
+// and episodes that start from states along a demonstration (Nair et al.'s resets to
+// demonstration states) until the policy has succeeded from them often enough.
 // The agent module knows nothing of how demonstrations are found (run/guide.h finds them with
 // eval's witness search).
 
 #include <cstdint>
 #include <memory>
+#include <span>
 #include <vector>
 
 #include "dsrl/core/random.h"
@@ -32,25 +33,33 @@ class Demonstrator {
   virtual ~Demonstrator() = default;
   /// Writes steps_left plant inputs to `inputs` whose continuation from `state` is deadline-safe
   /// (`reached`: the episode has reached the target already) and returns true, or returns false.
-  /// Must be a function of its arguments and rng's state.
-  virtual bool continuation(const Vector& state, int steps_left, bool reached, Rng& rng,
+  /// `warm_start`: what the policy did from `state` (at most steps_left inputs; may be empty), a
+  /// plan to start a search from. Must be a function of its arguments and rng's state.
+  virtual bool continuation(const Vector& state, int steps_left, bool reached,
+                            std::span<const Vector> warm_start, Rng& rng,
                             std::vector<Vector>& inputs) = 0;
 };
 
 struct GuideConfig {
-  /// Episodes that start along a demonstration while the curriculum runs (0: none).
+  /// Episodes that start along a demonstration while the curriculum runs (0: none): at a step
+  /// drawn uniformly before the first reach of a demonstration drawn uniformly, with the time,
+  /// balance and reached flag the demonstration has there.
   double curriculum_share = 0.5;
-  /// Curriculum: the start lies this many steps before the demonstration's first reach, at first
-  /// curriculum_step; it moves curriculum_step further back whenever the last curriculum_window
-  /// episodes started there were deadline-safe at a rate of curriculum_success or more, and the
-  /// curriculum ends when every start is a demonstration's initial state.
+  /// When the curriculum ends: its distance starts at curriculum_step and grows by
+  /// curriculum_step whenever the last curriculum_window episodes started along a demonstration
+  /// were deadline-safe at a rate of curriculum_success or more; the curriculum ends when the
+  /// distance reaches the latest first reach of the demonstrations (so a longer task practises
+  /// from demonstration states for more windows). Then every episode starts from the initial box.
   int curriculum_step = 3;
   int curriculum_window = 20;
   double curriculum_success = 0.6;
   /// On-policy corrections: after a training episode that is not deadline-safe, ask the
-  /// demonstrator from one state the policy went through (drawn uniformly) and add its
-  /// continuation to the demonstration buffer (false: never ask).
+  /// demonstrator from one state the policy went through (drawn uniformly), warm-started from the
+  /// policy's own inputs from there, and add its continuation to the demonstration buffer; if none
+  /// is found, ask again from the state halfway back to the episode's start, up to
+  /// correction_probes times (false: never ask).
   bool corrections = true;
+  int correction_probes = 2;
   /// Transitions the demonstration buffer holds (the oldest corrections are overwritten first
   /// once it is full; the initial demonstrations take the first places).
   std::int64_t capacity = 200'000;

@@ -84,6 +84,8 @@ class SacLearner final : public Learner {
   void start_episode();
   // Guided: the curriculum's bookkeeping and a correction after the episode that just ended.
   void end_guided_episode();
+  // One correction from the episode's state at step t; true if one was added.
+  bool correct_from(int t);
   // Replays s0 + inputs in the guide's environment; with add, puts transitions from step `from`
   // on into the demonstration buffer. Returns the episode's summary.
   env::EpisodeSummary replay_demonstration(const Vector& s0, std::span<const Vector> inputs,
