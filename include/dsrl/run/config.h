@@ -201,13 +201,13 @@ void visit_fields(Config& c, Visitor&& v) {
               R::result, S::guided},
     c.bc_weight);
   v(FieldInfo{"curriculum-share",
-              "witnesses: share of episodes started along a witness, moving back to its start as "
-              "the policy succeeds (0: none)",
+              "witnesses: share of episodes started at a step of a witness before its first "
+              "reach, until the policy succeeds from them (0: none)",
               R::result, S::guided},
     c.curriculum_share);
   v(FieldInfo{"corrections",
-              "witnesses: search a continuation from a state of every failed episode and learn "
-              "from it",
+              "witnesses: search a continuation from a state of every failed episode (again "
+              "halfway back if none) and learn from it",
               R::result, S::guided},
     c.corrections);
   v(FieldInfo{"epsilon1", "DGPQ eps1: a delayed update needs a drop of more than 2 eps1",
