@@ -17,6 +17,7 @@ namespace {
 
 constexpr std::uint64_t kMaxDemonstrations = std::uint64_t{1} << 24;
 constexpr std::uint64_t kMaxInputs = std::uint64_t{1} << 28;
+constexpr std::uint32_t kGuideStateFormat = 2;  ///< the layout save_guide writes
 
 }  // namespace
 
@@ -194,6 +195,7 @@ bool SacLearner::correct_from(int t) {
 
 void SacLearner::save_guide(ArchiveWriter& out) const {
   const Guided& g = *guide_;
+  out.put<std::uint32_t>(kGuideStateFormat);
   out.put_rng(g.rng);
   out.put<std::int32_t>(g.distance);
   out.put<std::uint8_t>(g.curriculum_done ? 1 : 0);
@@ -217,6 +219,11 @@ void SacLearner::save_guide(ArchiveWriter& out) const {
 
 void SacLearner::load_guide(ArchiveReader& in) {
   Guided& g = *guide_;
+  // Guided training's state changed with its episode starts and correction probes; an older
+  // state would resume a different method, so it is refused rather than read as the new one.
+  if (in.get<std::uint32_t>("guide state format") != kGuideStateFormat)
+    in.fail("guide state", "was written by an earlier version of guided training; start the run "
+                           "again with --overwrite");
   in.get_rng(g.rng, "guide generator");
   g.distance = in.get<std::int32_t>("curriculum distance");
   g.curriculum_done = in.get<std::uint8_t>("curriculum done") != 0;
