@@ -10,10 +10,12 @@
 
 #include "command.h"
 #include "controller_options.h"
+#include "shield_options.h"
 #include "dsrl/core/error.h"
 #include "dsrl/env/rollout.h"
 #include "dsrl/env/trajectory_csv.h"
 #include "dsrl/run/closed_loop.h"
+#include "dsrl/shield/closed_loop.h"
 #include "dsrl/task/registry.h"
 #include "dsrl/task/toml.h"
 
@@ -94,8 +96,10 @@ void add_simulate(CLI::App& app) {
       "(target, unsafe, outside the limits). Nothing ends the loop but a state that is not finite");
   struct Options {
     std::shared_ptr<ControllerOptions> controller = std::make_shared<ControllerOptions>();
+    std::shared_ptr<ShieldOptions> shield = std::make_shared<ShieldOptions>();
     std::string x0, actions, trajectories_csv;
     std::optional<int> steps;
+    std::uint64_t seed = 0;
     bool json = false;
   };
   auto o = std::make_shared<Options>();
@@ -122,9 +126,12 @@ void add_simulate(CLI::App& app) {
   cmd->add_option("--trajectories", o->trajectories_csv,
                   "CSV file: the states, inputs, rewards and marks, with the task (dsrl plot --trajectories "
                   "draws it)");
+  add_shield_options(cmd, o->shield);
+  cmd->add_option("--seed", o->seed, "With --shield: the seed of its witness searches")->capture_default_str();
   cmd->add_flag("--json", o->json,
                 "Print one JSON object: {\"states\": [[...]], \"actions\": [[...]], \"rewards\", "
-                "\"in_target\", \"in_unsafe\", \"outside_limits\"} (closed loop: also \"end\", \"episode\")");
+                "\"in_target\", \"in_unsafe\", \"outside_limits\"} (closed loop: also \"end\", \"episode\"; "
+                "with --shield \"shield\": the first plan, each step's check and the interventions)");
   cmd->callback([o] {
     const ControllerOptions& c = *o->controller;
     const bool closed = !c.run.empty() || !c.controller.empty();
@@ -132,13 +139,15 @@ void add_simulate(CLI::App& app) {
             "give --actions (open loop) or --run/--controller (closed loop), not both");
     require(closed || !o->actions.empty(), "give --actions (open loop) or --run DIR / --controller FILE (closed loop)");
     require(!c.run.empty() || c.task, "--task is required (or --run DIR for a trained run)");
-    require(closed || (!o->steps && !c.observation && !c.deadline && c.clip == "off"),
-            "--steps, --obs, --deadline and --clip are for a closed loop (--run or --controller)");
+    require(closed || (!o->steps && !c.observation && !c.deadline && c.clip == "off" && !o->shield->on),
+            "--steps, --obs, --deadline, --clip and --shield are for a closed loop (--run or --controller)");
+    require(!o->shield->on || !o->steps, "--shield plays one episode (T steps): --steps does not apply");
     const std::vector<double> x0_values = parse_number_list(o->x0, "--x0");
     const Vector x0 = Eigen::Map<const Vector>(x0_values.data(), static_cast<Eigen::Index>(x0_values.size()));
     std::optional<task::Task> task;
     env::Trajectory path;
     nlohmann::json extra = nlohmann::json::object();
+    std::string shield_line;
     std::string header, footer;
     if (closed) {
       run::Controller controller = run::open_controller(c.spec());
@@ -149,7 +158,17 @@ void add_simulate(CLI::App& app) {
       const int steps = o->steps.value_or(env.deadline());
       require(steps >= 0, "--steps must be >= 0 (got {})", steps);
       const std::unique_ptr<env::Policy> policy = controller.policy();
-      env::ClosedLoop loop = env::closed_loop(env, *policy, x0, steps);
+      env::ClosedLoop loop;
+      if (o->shield->on) {
+        Rng rng(o->seed);
+        shield::ShieldedEpisode shielded = shield::run_shielded(env, *policy, x0, o->shield->config(), rng);
+        extra["shield"] = shield::to_json(shielded, env.task().dt());
+        loop.trajectory = std::move(shielded.trajectory);
+        loop.episode = shielded.episode;
+        shield_line = shield::summary_line(shielded);
+      } else {
+        loop = env::closed_loop(env, *policy, x0, steps);
+      }
       path = std::move(loop.trajectory);
       task = env.task();
       const env::EpisodeSummary& e = loop.episode;
@@ -210,7 +229,7 @@ void add_simulate(CLI::App& app) {
     }
     fmt::print("{}{}", header, run::trajectory_text(*task, path));
     if (diverged) fmt::print("diverged at step {} (the state is no longer finite)\n", path.states.size() - 1);
-    fmt::print("{}", footer);
+    fmt::print("{}{}", footer, shield_line);
   });
 }
 

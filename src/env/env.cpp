@@ -137,6 +137,24 @@ void Env::reset(const Eigen::Ref<const Vector>& s0) {
   write_observation();
 }
 
+void Env::assign_episode(const Env& other) {
+  if (this == &other) return;
+  require(other.state_.size() == state_.size() && other.action_.size() == action_.size() &&
+              other.observation_dim_ == observation_dim_ && other.deadline_ == deadline_,
+          "assign_episode: the episodes' sizes or deadlines differ");
+  state_ = other.state_;
+  next_state_ = other.next_state_;
+  action_ = other.action_;
+  history_ = other.history_;
+  t_ = other.t_;
+  started_ = other.started_;
+  done_ = other.done_;
+  failed_ = other.failed_;
+  summary_ = other.summary_;
+  reward_ = other.reward_->clone();
+  observation_ = other.observation_;
+}
+
 StepResult Env::step(const Eigen::Ref<const Vector>& action) {
   require(!discrete_actions(), "task '{}' has discrete actions: step with an index", task_.name());
   require(action.size() == action_.size(),

@@ -62,9 +62,18 @@ EvaluationResult evaluate_states(const env::Env& prototype, const env::PolicyFac
                            scratch.rollout);
       });
 
+  return summarize(std::move(episodes), prototype.deadline(), config);
+}
+
+EvaluationResult summarize(std::vector<env::EpisodeSummary> episodes, int deadline,
+                           const EvaluationConfig& config) {
+  require(!episodes.empty(), "evaluate: no episodes");
+  require(config.confidence > 0.0 && config.confidence < 1.0,
+          fmt::format("evaluate: confidence must be in (0, 1) (got {})", config.confidence));
+  const int n = static_cast<int>(episodes.size());
   EvaluationResult r;
   r.points = n;
-  r.deadline = prototype.deadline();
+  r.deadline = deadline;
   double reach_steps = 0.0, returns = 0.0, returns_to_reach = 0.0;
   for (const env::EpisodeSummary& e : episodes) {
     returns += e.episode_return;

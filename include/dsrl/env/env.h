@@ -102,6 +102,11 @@ class Env {
   /// Starts an episode from s0. @throws InvalidArgument if its size is wrong or it is not finite.
   void reset(const Eigen::Ref<const Vector>& s0);
 
+  /// Continues `other`'s episode here: its state, step, judgement so far and reward memory, with
+  /// this environment's plant from now on (the same episode under another model of the plant).
+  /// @throws InvalidArgument if the state, action or observation sizes or the deadline differ.
+  void assign_episode(const Env& other);
+
   /// One control step with a continuous action (clipped to the action box if clip_actions).
   /// @throws InvalidArgument for a discrete task, a wrong size, a non-finite action, or a call
   /// after the episode ended or before reset.

@@ -59,6 +59,12 @@ struct EvaluationResult {
   std::vector<env::EpisodeSummary> episodes;
 };
 
+/// The rates of given episodes (of an episode loop other than evaluate's: a shielded one) at the
+/// deadline, with config.confidence's interval; the episodes are kept if config.keep_episodes.
+/// @throws InvalidArgument if there are no episodes or the confidence is not in (0, 1).
+EvaluationResult summarize(std::vector<env::EpisodeSummary> episodes, int deadline,
+                           const EvaluationConfig& config);
+
 /// Which of EvaluationResult's classes an episode falls in (a reach followed by a collision is a
 /// collision, a failure after a reach is a failure).
 enum class Outcome { deadline_safe, collision, failure, miss };
