@@ -11,12 +11,14 @@
 
 #include "command.h"
 #include "controller_options.h"
+#include "shield_options.h"
 #include "dsrl/core/error.h"
 #include "dsrl/env/trajectory_csv.h"
 #include "dsrl/eval/optimal.h"
 #include "dsrl/eval/witness.h"
 #include "dsrl/verify/reach.h"
 #include "dsrl/run/evaluate.h"
+#include "dsrl/shield/closed_loop.h"
 #include "dsrl/task/registry.h"
 
 namespace dsrl::cli {
@@ -125,8 +127,23 @@ struct EvalOptions {
   std::string episodes_csv;
   std::string trajectories_csv;
   std::string states = "all";
+  std::shared_ptr<ShieldOptions> shield = std::make_shared<ShieldOptions>();
+  std::string disturbance;
   bool json = false;
 };
+
+/// --shield and --disturbance: the shielded evaluation and the disturbed one, on the same states.
+nlohmann::json shield_part(const EvalOptions& o, const env::Env& env, const env::PolicyFactory& policy,
+                           const std::vector<Vector>& states, const eval::EvaluationConfig& config) {
+  if (!o.shield->on && o.disturbance.empty()) return nullptr;
+  const shield::ShieldConfig shield = o.shield->config();
+  std::optional<shield::Disturbance> disturbance;
+  if (!o.disturbance.empty()) disturbance = shield::parse_disturbance(o.disturbance, o.seed);
+  eval::EvaluationConfig plain = config;
+  plain.keep_episodes = false;
+  return shield::shield_record(env, policy, states, o.shield->on ? &shield : nullptr, plain,
+                               disturbance ? &*disturbance : nullptr);
+}
 
 void write_episodes(const std::string& path, const std::vector<Vector>& states,
                     const std::vector<env::EpisodeSummary>& episodes) {
@@ -162,9 +179,16 @@ void run_eval(const EvalOptions& o) {
   config.seed = o.seed;
   config.threads = o.threads;
   config.interval = eval::parse_interval_method(o.interval);
-  config.keep_episodes = !o.episodes_csv.empty() || !o.trajectories_csv.empty();
+  // The shield's evaluations run on the same states.
+  config.keep_episodes = !o.episodes_csv.empty() || !o.trajectories_csv.empty() || o.shield->on ||
+                         !o.disturbance.empty();
   const auto start = std::chrono::steady_clock::now();
-  nlohmann::json j;
+  require(o.shield->on || (o.shield->budget.empty() && o.shield->margin == 0.0 && o.shield->search == "on"),
+          "--shield-budget, --shield-search and --margin go with --shield");
+  require(!o.shield->on || o.trajectories_csv.empty(),
+          "--trajectories shows the controller alone; dsrl rollout --shield or simulate --shield write shielded "
+          "trajectories");
+  nlohmann::json j, shielded;
   eval::EvaluationResult r;
   std::string what;
   if (!c.controller.empty()) {
@@ -176,6 +200,7 @@ void run_eval(const EvalOptions& o) {
       write_trajectories(o, controller.env, controller.policy, e.states, e.result.episodes, controller.source);
     j = std::move(e.record);
     r = std::move(e.result);
+    shielded = shield_part(o, controller.env, controller.policy, e.states, config);
     what = fmt::format("{} on {} ({} observations, clip {}, T={})", c.controller, controller.env.task().name(),
                        env::to_string(controller.env.config().observation), c.clip, r.deadline);
   } else {
@@ -188,9 +213,11 @@ void run_eval(const EvalOptions& o) {
       write_trajectories(o, e.run.env, e.run.policy.factory, e.states, e.result.episodes, "run " + c.run);
     j = e.record;
     r = e.result;
+    shielded = shield_part(o, e.run.env, e.run.policy.factory, e.states, config);
     what = fmt::format("{} ({} {} on {}, T={}, {} steps{})", c.run, e.run.config.agent, e.run.config.reward,
                        e.run.config.task, r.deadline, e.run.header.steps, c.clip == "on" ? "" : ", clip off");
   }
+  if (!shielded.is_null()) j.update(shielded);
   j["seconds"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   if (o.json) {
     print_json(j);
@@ -202,6 +229,7 @@ void run_eval(const EvalOptions& o) {
              r.failure_rate);
   if (r.mean_reach_step) fmt::print("; mean reach step {:.2f}", *r.mean_reach_step);
   fmt::print("\n");
+  if (!shielded.is_null()) fmt::print("{}", shield::shield_record_text(shielded));
 }
 
 void add_eval(CLI::App& app) {
@@ -240,7 +268,14 @@ void add_eval(CLI::App& app) {
   cmd->add_option_function<int>(
       "--deadline", [c](int d) { c->deadline = d; },
       "Evaluate at this deadline (not for rmdp observations; default: the run's or the file's)");
-  cmd->add_flag("--json", options->json, "Print one JSON object");
+  add_shield_options(cmd, options->shield);
+  cmd->add_option("--disturbance", options->disturbance,
+                  "W or W,P: also evaluate on a plant the controller and the shield do not know: every step adds "
+                  "a uniform disturbance in [-W, W] to each state entry, and a linear plant's A and B entries are "
+                  "scaled by 1 + [-P, P] per episode (drawn from --seed)");
+  cmd->add_flag("--json", options->json,
+                "Print one JSON object (with --shield: \"shield\" holds the shielded rate, the intervention rate "
+                "and the shield's time per step; with --disturbance: \"disturbed\")");
   cmd->callback([options]() { run_eval(*options); });
 }
 

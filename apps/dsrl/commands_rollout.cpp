@@ -11,6 +11,7 @@
 
 #include "command.h"
 #include "controller_options.h"
+#include "shield_options.h"
 #include "dsrl/core/error.h"
 #include "dsrl/env/env.h"
 #include "dsrl/env/policy.h"
@@ -19,6 +20,7 @@
 #include "dsrl/env/trajectory_csv.h"
 #include "dsrl/eval/evaluate.h"
 #include "dsrl/run/closed_loop.h"
+#include "dsrl/shield/closed_loop.h"
 #include "dsrl/task/registry.h"
 
 namespace dsrl::cli {
@@ -52,6 +54,7 @@ void add_rollout(CLI::App& app) {
     std::uint64_t seed = 0;
     reward::RewardParameters parameters;
     std::string trajectories_csv;
+    std::shared_ptr<ShieldOptions> shield = std::make_shared<ShieldOptions>();
     bool json = false;
   };
   auto o = std::make_shared<Options>();
@@ -78,7 +81,9 @@ void add_rollout(CLI::App& app) {
   cmd->add_option("--trajectories", o->trajectories_csv,
                   "CSV file: every episode's states, inputs, rewards and marks, with the task (dsrl plot "
                   "--trajectories draws it)");
-  cmd->add_flag("--json", o->json, "Print one JSON object (each episode with its trajectory)");
+  add_shield_options(cmd, o->shield);
+  cmd->add_flag("--json", o->json,
+                "Print one JSON object (each episode with its trajectory; with --shield its \"shield\" part)");
   cmd->callback([o, reward, obs, policy, parameters] {
     require(o->episodes >= 1 && o->episodes <= 10'000'000,
             "--episodes must be in 1..10000000 (got {})", o->episodes);
@@ -125,8 +130,18 @@ void add_rollout(CLI::App& app) {
       description = fmt::format("policy {}", o->policy);
     }
     std::vector<env::Trajectory> trajectories;
-    const std::vector<env::EpisodeSummary> summaries =
-        env::play_episodes(*env, *actor, rng, o->episodes, &trajectories);
+    std::vector<env::EpisodeSummary> summaries;
+    std::vector<shield::ShieldedEpisode> shielded;
+    if (o->shield->on) {
+      shielded = shield::play_shielded(*env, *actor, rng, o->episodes, o->shield->config());
+      for (shield::ShieldedEpisode& e : shielded) {
+        summaries.push_back(e.episode);
+        trajectories.push_back(std::move(e.trajectory));
+      }
+      description += ", shielded";
+    } else {
+      summaries = env::play_episodes(*env, *actor, rng, o->episodes, &trajectories);
+    }
     if (!o->trajectories_csv.empty()) {
       std::vector<int> labels(summaries.size());
       std::iota(labels.begin(), labels.end(), 0);
@@ -144,6 +159,7 @@ void add_rollout(CLI::App& app) {
       for (std::size_t e = 0; e < summaries.size(); ++e) {
         nlohmann::json ep = episode_json(summaries[e]);
         ep.update(run::trajectory_json(trajectories[e]));
+        if (!shielded.empty()) ep["shield"] = shield::to_json(shielded[e], env->task().dt());
         episodes.push_back(std::move(ep));
       }
       print_json({{"task", env->task().name()},
@@ -168,6 +184,7 @@ void add_rollout(CLI::App& app) {
                  e, vector_text(trajectories[e].states.front()), eval::outcome_name(eval::classify(s)),
                  step_text(s.reach_step), step_text(s.collision_step), step_text(s.failure_step), s.episode_return);
       fmt::print("{}", run::trajectory_text(env->task(), trajectories[e]));
+      if (!shielded.empty()) fmt::print("{}", shield::summary_line(shielded[e]));
     }
     if (shown < summaries.size())
       fmt::print("\n... ({} more episodes; --json or --trajectories FILE.csv gives all)\n", summaries.size() - shown);

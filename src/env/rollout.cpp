@@ -22,6 +22,7 @@ void Trajectory::clear() {
   actions.clear();
   rewards.clear();
   marks.clear();
+  intervened.clear();
 }
 
 namespace {

@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cstdlib>
 #include <fstream>
 #include <optional>
@@ -16,11 +17,11 @@ namespace dsrl::env {
 
 namespace {
 
-std::string header(const task::Task& task) {
+std::string header(const task::Task& task, bool shielded) {
   std::string h = "trajectory,step";
   for (int i = 1; i <= task.state_dim(); ++i) h += fmt::format(",x{}", i);
   for (int i = 1; i <= task.plant().action_dim(); ++i) h += fmt::format(",u{}", i);
-  return h + ",reward,in_target,in_unsafe,outside_limits";
+  return h + ",reward,in_target,in_unsafe,outside_limits" + (shielded ? ",intervened" : "");
 }
 
 // Shortest text that reads back as the same double ("nan", "inf", "-inf" included).
@@ -49,11 +50,16 @@ void write_trajectories_csv(std::ostream& out, const task::Task& task,
     for (const Vector& a : t.actions)
       require(a.size() == m, "trajectories CSV: trajectory {} has an input of size {}, not {}",
               labels[i], a.size(), m);
+    require(t.intervened.empty() || t.intervened.size() == t.actions.size(),
+            "trajectories CSV: trajectory {} has {} intervention flags for {} inputs", labels[i],
+            t.intervened.size(), t.actions.size());
   }
+  const bool shielded = std::any_of(trajectories.begin(), trajectories.end(),
+                                    [](const Trajectory& t) { return !t.intervened.empty(); });
   out << "# " << description << '\n' << "# task (TOML):\n";
   std::istringstream toml(task::task_to_toml(task));
   for (std::string line; std::getline(toml, line);) out << "#   " << line << '\n';
-  out << header(task) << '\n';
+  out << header(task, shielded) << '\n';
   std::string row;
   for (std::size_t i = 0; i < trajectories.size(); ++i) {
     const Trajectory& t = trajectories[i];
@@ -63,7 +69,11 @@ void write_trajectories_csv(std::ostream& out, const task::Task& task,
       for (int j = 0; j < m; ++j) row += k < t.actions.size() ? ',' + number(t.actions[k][j]) : ",";
       row += k >= 1 && k <= t.rewards.size() ? ',' + number(t.rewards[k - 1]) : ",";
       const StateMarks& mk = t.marks[k];
-      row += fmt::format(",{:d},{:d},{:d}\n", mk.in_target, mk.in_unsafe, mk.outside_limits);
+      row += fmt::format(",{:d},{:d},{:d}", mk.in_target, mk.in_unsafe, mk.outside_limits);
+      if (shielded) {
+        row += k >= t.actions.size() ? "," : fmt::format(",{:d}", !t.intervened.empty() && t.intervened[k]);
+      }
+      row += '\n';
       out << row;
     }
   }
@@ -117,11 +127,12 @@ TrajectoryFile read_trajectories_csv(const std::string& path) {
     throw ParseError(e.what());
   }
   const int n = task->state_dim(), m = task->plant().action_dim();
-  if (line != header(*task)) {
-    throw fail(number_of_line, fmt::format("expected the header '{}'", header(*task)));
+  const bool shielded = line == header(*task, true);
+  if (!shielded && line != header(*task, false)) {
+    throw fail(number_of_line, fmt::format("expected the header '{}'", header(*task, false)));
   }
   TrajectoryFile file{std::move(*task), {}, {}};
-  const std::size_t columns = static_cast<std::size_t>(2 + n + m + 4);
+  const std::size_t columns = static_cast<std::size_t>(2 + n + m + 4 + (shielded ? 1 : 0));
   std::vector<std::string> fields;
   bool open = false;  // the last trajectory still takes actions
   while (std::getline(in, line)) {
@@ -194,6 +205,14 @@ TrajectoryFile read_trajectories_csv(const std::string& path) {
       t.rewards.push_back(to_double(r));
     }
     t.marks.push_back(StateMarks{to_flag(r + 1), to_flag(r + 2), to_flag(r + 3)});
+    if (shielded) {
+      const std::size_t c = r + 4;
+      if (open) {
+        t.intervened.push_back(to_flag(c));
+      } else if (!fields[c].empty()) {
+        throw fail(number_of_line, "the last state of a trajectory has no intervention flag");
+      }
+    }
   }
   if (file.trajectories.empty()) throw ParseError(fmt::format("{}: no trajectories", path));
   if (open) throw fail(number_of_line, fmt::format("trajectory {} ends with an input", file.labels.back()));

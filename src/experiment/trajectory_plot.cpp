@@ -331,8 +331,8 @@ TrajectoryPlot plot_trajectories(const std::string& csv, const TrajectoryPlotOpt
   const double inf = std::numeric_limits<double>::infinity();
   std::vector<double> lo(static_cast<std::size_t>(n), inf), hi(static_cast<std::size_t>(n), -inf);
   int max_step = 1;
-  bool any_unsafe_mark = false, any_outside_mark = false;
-  std::string data = "# step x1..xn in_target in_unsafe outside_limits; one block per trajectory\n";
+  bool any_unsafe_mark = false, any_outside_mark = false, any_intervention = false;
+  std::string data = "# step x1..xn in_target in_unsafe outside_limits intervened; one block per trajectory\n";
   for (std::size_t t = 0; t < file.trajectories.size(); ++t) {
     const env::Trajectory& tr = file.trajectories[t];
     data += fmt::format("# trajectory {}\n", file.labels[t]);
@@ -346,7 +346,9 @@ TrajectoryPlot plot_trajectories(const std::string& csv, const TrajectoryPlotOpt
         hi[i] = std::max(hi[i], s[i]);
       }
       const env::StateMarks& marks = tr.marks[k];
-      data += fmt::format(" {:d} {:d} {:d}\n", marks.in_target, marks.in_unsafe, marks.outside_limits);
+      const bool intervened = k < tr.intervened.size() && tr.intervened[k];
+      data += fmt::format(" {:d} {:d} {:d} {:d}\n", marks.in_target, marks.in_unsafe, marks.outside_limits, intervened);
+      any_intervention = any_intervention || intervened;
       any_unsafe_mark = any_unsafe_mark || marks.in_unsafe;
       any_outside_mark = any_outside_mark || marks.outside_limits;
       max_step = std::max(max_step, static_cast<int>(k));
@@ -394,6 +396,15 @@ TrajectoryPlot plot_trajectories(const std::string& csv, const TrajectoryPlotOpt
                       : std::string();
   const std::string outside_marker_key =
       any_outside_mark ? "keyentry with points pt 8 ps 1.3 lw 2 lc rgb '#000000' title 'outside the limits', \\\n     " : "";
+  // A state where the shield applied its fallback instead of the controller's action.
+  const std::string intervention_key =
+      any_intervention ? "keyentry with points pt 6 ps 1.1 lw 1.5 lc rgb '#ff7f0e' title 'shield intervened', \\\n     " : "";
+  const int intervened_column = 2 + n + 3;
+  auto intervention_points = [&](const std::string& dat_file, const std::string& x, int y) {
+    if (!any_intervention) return std::string();
+    return fmt::format(", \\\n     for [k=0:{0}] {1} index k using {2}:(${3} > 0 ? ${4} : 1/0) with points pt 6 ps 1.1 lw 1.5 lc rgb '#ff7f0e' notitle",
+                       count - 1, dat_file, x, intervened_column, y);
+  };
   const std::string dat = quoted(stem + "-trajectories.dat");
   const std::string trajectories_title = fmt::format("{} trajector{}", count, count == 1 ? "y" : "ies");
   TrajectoryPlot result;
@@ -446,10 +457,12 @@ TrajectoryPlot plot_trajectories(const std::string& csv, const TrajectoryPlotOpt
                       count - 1, dat, column, labelled ? 2 : 1, labelled ? kColours.size() : 1);
     gp += fmt::format("for [k=0:{0}] {1} index k using 1:(${2} > 0 ? ${3} : 1/0) with points pt 2 ps 1.3 lw 2 lc rgb '{4}' notitle, \\\n     ",
                       count - 1, dat, unsafe_column, column, kUnsafe);
-    gp += fmt::format("for [k=0:{0}] {1} index k using 1:(${2} > 0 ? ${3} : 1/0) with points pt 8 ps 1.3 lw 2 lc rgb '#000000' notitle\n",
+    gp += fmt::format("for [k=0:{0}] {1} index k using 1:(${2} > 0 ? ${3} : 1/0) with points pt 8 ps 1.3 lw 2 lc rgb '#000000' notitle",
                       count - 1, dat, outside_column, column);
+    gp += intervention_points(dat, "1", column) + "\n";
   }
-  std::string states_key = trajectories_key + states_drawn.key() + unsafe_marker_key + outside_marker_key;
+  std::string states_key =
+      trajectories_key + states_drawn.key() + unsafe_marker_key + outside_marker_key + intervention_key;
   if (limit_drawn) states_key += "keyentry with lines dt 2 lw 1.5 lc rgb '#555555' title 'state limit', \\\n     ";
   gp += legend_plot(states_key, top);
   gp += "unset multiplot\n";
@@ -512,11 +525,12 @@ TrajectoryPlot plot_trajectories(const std::string& csv, const TrajectoryPlotOpt
                       count - 1, dat, cx, cy, labelled ? 2 : 1, labelled ? kColours.size() : 1);
     gp += fmt::format("for [k=0:{0}] {1} index k every ::0::0 using {2}:{3} with points pt 7 ps 1.2 lc rgb word(colours, k % {4} + 1) notitle, \\\n     ",
                       count - 1, dat, cx, cy, labelled ? kColours.size() : 1);
-    gp += fmt::format("for [k=0:{0}] {1} index k using {2}:(${3} > 0 ? ${4} : 1/0) with points pt 2 ps 1.3 lw 2 lc rgb '{5}' notitle\n",
+    gp += fmt::format("for [k=0:{0}] {1} index k using {2}:(${3} > 0 ? ${4} : 1/0) with points pt 2 ps 1.3 lw 2 lc rgb '{5}' notitle",
                       count - 1, dat, cx, unsafe_column, cy, kUnsafe);
+    gp += intervention_points(dat, std::to_string(cx), cy) + "\n";
     const std::string phase_key = trajectories_key + phase_drawn.key() +
                                   "keyentry with points pt 7 ps 1.2 lc rgb '#000000' title 'start', \\\n     " +
-                                  unsafe_marker_key;
+                                  unsafe_marker_key + intervention_key;
     gp += legend_plot(phase_key, 0.92);
     gp += "unset multiplot\n";
     result.figures.push_back(stem + "-phase.png");

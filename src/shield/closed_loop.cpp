@@ -15,35 +15,74 @@ int ShieldedEpisode::interventions() const {
   return static_cast<int>(std::count(checks.begin(), checks.end(), Check::rejected));
 }
 
-ShieldedEpisode run_shielded(const env::Env& prototype, env::Policy& controller, const Eigen::Ref<const Vector>& s0,
-                             const ShieldConfig& config, Rng& rng,
-                             std::optional<std::span<const Vector>> initial_plan,
-                             const Disturbance* disturbance, std::uint64_t stream) {
-  Shield shield(prototype, controller, config);
+namespace {
+
+// The episode with the controller behind a shield, or alone (shield null).
+ShieldedEpisode run_episode(const env::Env& prototype, env::Policy& controller, const Eigen::Ref<const Vector>& s0,
+                            const ShieldConfig* config, Rng& rng, std::optional<std::span<const Vector>> initial_plan,
+                            const Disturbance* disturbance, std::uint64_t stream) {
+  std::optional<Shield> shield;
+  if (config) shield.emplace(prototype, controller, *config);
   env::Env episode = disturbance ? env::Env(disturbed_task(prototype.task(), *disturbance, stream), prototype.config())
                                  : prototype;
   episode.reset(s0);
   ShieldedEpisode out;
-  out.source = shield.reset(episode, rng, initial_plan);
-  out.initial_plan.assign(shield.plan().begin(), shield.plan().end());
+  if (shield) {
+    out.source = shield->reset(episode, rng, initial_plan);
+    out.initial_plan.assign(shield->plan().begin(), shield->plan().end());
+  }
   const int T = prototype.deadline();
   env::Trajectory& path = out.trajectory;
   path.states.reserve(static_cast<std::size_t>(T) + 1);
   path.states.push_back(episode.state());
   path.marks.push_back(env::mark_state(prototype.task(), episode.state()));
   out.checks.reserve(static_cast<std::size_t>(T));
-  out.seconds.reserve(static_cast<std::size_t>(T));
+  Matrix observation(prototype.observation_dim(), 1), action(prototype.action_dim(), 1);
   while (!episode.episode_done()) {
-    const StepDecision& d = shield.step(episode, rng);
-    out.checks.push_back(d.check);
-    out.seconds.push_back(d.seconds);
-    const env::StepResult r = episode.step(d.action);
+    env::StepResult r;
+    if (shield) {
+      const StepDecision& d = shield->step(episode, rng);
+      out.checks.push_back(d.check);
+      out.seconds.push_back(d.seconds);
+      r = episode.step(d.action);
+    } else {
+      observation.col(0) = episode.observation();
+      controller.act(observation, action);
+      out.checks.push_back(Check::pass);
+      r = episode.step(action.col(0));
+    }
     path.actions.push_back(episode.last_input());
     path.rewards.push_back(r.reward);
     path.states.push_back(episode.produced_state());
     path.marks.push_back(env::mark_state(prototype.task(), episode.produced_state()));
   }
   out.episode = episode.summary();
+  if (shield) {
+    path.intervened.reserve(out.checks.size());
+    for (Check c : out.checks) path.intervened.push_back(c == Check::rejected);
+  }
+  return out;
+}
+
+}  // namespace
+
+ShieldedEpisode run_shielded(const env::Env& prototype, env::Policy& controller, const Eigen::Ref<const Vector>& s0,
+                             const ShieldConfig& config, Rng& rng,
+                             std::optional<std::span<const Vector>> initial_plan,
+                             const Disturbance* disturbance, std::uint64_t stream) {
+  return run_episode(prototype, controller, s0, &config, rng, initial_plan, disturbance, stream);
+}
+
+std::vector<ShieldedEpisode> play_shielded(const env::Env& prototype, env::Policy& controller, Rng& rng,
+                                           int episodes, const ShieldConfig& config) {
+  require(episodes >= 1, "episodes must be >= 1 (got {})", episodes);
+  std::vector<ShieldedEpisode> out;
+  out.reserve(static_cast<std::size_t>(episodes));
+  Vector s0(prototype.task().state_dim());
+  for (int e = 0; e < episodes; ++e) {
+    prototype.task().initial().sample(rng, s0);
+    out.push_back(run_shielded(prototype, controller, s0, config, rng));
+  }
   return out;
 }
 
@@ -122,7 +161,7 @@ TimeStats time_stats(std::vector<double> seconds) {
 }
 
 ShieldedEvaluation evaluate_shielded(const env::Env& prototype, const env::PolicyFactory& policy,
-                                     const std::vector<Vector>& states, const ShieldConfig& shield,
+                                     const std::vector<Vector>& states, const ShieldConfig* shield,
                                      const eval::EvaluationConfig& config, const Disturbance* disturbance) {
   require(!states.empty(), "evaluate: no initial states");
   require(config.threads >= 1, "evaluate: threads must be >= 1 (got {})", config.threads);
@@ -141,8 +180,8 @@ ShieldedEvaluation evaluate_shielded(const env::Env& prototype, const env::Polic
         std::unique_ptr<env::Policy> controller = policy();
         require(controller != nullptr, "evaluate: the policy factory returned no policy");
         episodes[static_cast<std::size_t>(i)] =
-            run_shielded(prototype, *controller, states[static_cast<std::size_t>(i)], shield,
-                         rngs[static_cast<std::size_t>(i)], std::nullopt, disturbance, static_cast<std::uint64_t>(i));
+            run_episode(prototype, *controller, states[static_cast<std::size_t>(i)], shield,
+                        rngs[static_cast<std::size_t>(i)], std::nullopt, disturbance, static_cast<std::uint64_t>(i));
       });
   ShieldedEvaluation out;
   std::vector<env::EpisodeSummary> summaries;
@@ -160,9 +199,61 @@ ShieldedEvaluation evaluate_shielded(const env::Env& prototype, const env::Polic
     seconds.insert(seconds.end(), e.seconds.begin(), e.seconds.end());
   }
   out.result = eval::summarize(std::move(summaries), prototype.deadline(), config);
-  out.time = time_stats(std::move(seconds));
+  if (!seconds.empty()) out.time = time_stats(std::move(seconds));
   out.dt = prototype.task().dt();
   if (config.keep_episodes) out.episodes = std::move(episodes);
+  return out;
+}
+
+nlohmann::json shield_record(const env::Env& prototype, const env::PolicyFactory& policy,
+                             const std::vector<Vector>& states, const ShieldConfig* shield,
+                             const eval::EvaluationConfig& config, const Disturbance* disturbance) {
+  require(shield != nullptr || disturbance != nullptr, "shield_record: give a shield or a disturbance");
+  nlohmann::json out = nlohmann::json::object();
+  if (disturbance) {
+    out["disturbance"] = {{"state", disturbance->state}, {"parameters", disturbance->parameters},
+                          {"seed", disturbance->seed}};
+    nlohmann::json alone = to_json(evaluate_shielded(prototype, policy, states, nullptr, config, disturbance));
+    out["disturbed"] = {{"ds_rate", alone["shielded_rate"]}, {"ci", alone["shielded_ci"]},
+                        {"deadline_safe", alone["deadline_safe"]}, {"collided", alone["collided"]},
+                        {"failed", alone["failed"]}, {"missed", alone["missed"]}, {"points", alone["points"]}};
+  }
+  if (shield) {
+    nlohmann::json s = to_json(evaluate_shielded(prototype, policy, states, shield, config, disturbance));
+    const eval::SearchBudget& b = shield->step_budget;
+    s["search"] = shield->search;
+    s["margin"] = shield->margin;
+    s["step_budget"] = {{"max_iterations", b.max_iterations},
+                        {"max_starts", b.max_starts},
+                        {"max_seconds", std::isfinite(b.max_seconds) ? nlohmann::json(b.max_seconds) : nlohmann::json(nullptr)}};
+    out["shield"] = std::move(s);
+  }
+  return out;
+}
+
+std::string shield_record_text(const nlohmann::json& record) {
+  std::string out;
+  if (record.contains("disturbed")) {
+    const nlohmann::json& d = record["disturbed"];
+    const nlohmann::json& w = record["disturbance"];
+    out += fmt::format("disturbed (state +-{}, parameters +-{}, seed {}): deadline-safe {:.3f} [{:.3f}, {:.3f}] without "
+                       "the shield\n",
+                       w["state"].get<double>(), w["parameters"].get<double>(), w["seed"].get<std::uint64_t>(),
+                       d["ds_rate"].get<double>(), d["ci"][0].get<double>(), d["ci"][1].get<double>());
+  }
+  if (record.contains("shield")) {
+    const nlohmann::json& s = record["shield"];
+    const nlohmann::json& t = s["shield_seconds"];
+    out += fmt::format("shielded{}: deadline-safe {:.3f} [{:.3f}, {:.3f}]; first plan on {:.3f} of the states ({:.3f} of "
+                       "those deadline-safe); interventions {:.4f} of steps, searches {:.4f}; shield time median "
+                       "{:.3g} s, p99 {:.3g} s, max {:.3g} s (dt {} s)\n",
+                       s["margin"].get<double>() > 0 ? fmt::format(" (margin {})", s["margin"].get<double>()) : "",
+                       s["shielded_rate"].get<double>(), s["shielded_ci"][0].get<double>(),
+                       s["shielded_ci"][1].get<double>(), s["guaranteed_rate"].get<double>(),
+                       s["guaranteed_safe_rate"].get<double>(), s["intervention_rate"].get<double>(),
+                       s["search_rate"].get<double>(), t["median"].get<double>(), t["p99"].get<double>(),
+                       t["max"].get<double>(), s["dt"].get<double>());
+  }
   return out;
 }
 

@@ -234,14 +234,19 @@ TEST(EvaluateShielded, DoesNotDependOnTheThreadCount) {
   one.seed = 11;
   eval::EvaluationConfig two = one;
   two.threads = 2;
-  const ShieldedEvaluation a = evaluate_shielded(env, away, states, ShieldConfig{}, one);
-  const ShieldedEvaluation b = evaluate_shielded(env, away, states, ShieldConfig{}, two);
+  const ShieldConfig shield;
+  const ShieldedEvaluation a = evaluate_shielded(env, away, states, &shield, one);
+  const ShieldedEvaluation b = evaluate_shielded(env, away, states, &shield, two);
   EXPECT_EQ(a.result.deadline_safe, b.result.deadline_safe);
   EXPECT_EQ(a.interventions, b.interventions);
   EXPECT_EQ(a.guaranteed, b.guaranteed);
   // The guarantee: every state with a first plan is deadline-safe; x0 <= 8.5 has one.
   EXPECT_EQ(a.guaranteed_safe, a.guaranteed);
   EXPECT_GT(a.guaranteed, 0);
+  // Alone, +1 every step never reaches the target from x0 >= 0 (x_k >= k >= 1 > 0.5).
+  const ShieldedEvaluation alone = evaluate_shielded(env, away, states, nullptr, one);
+  EXPECT_EQ(alone.result.deadline_safe, 0);
+  EXPECT_EQ(alone.interventions, 0);
 }
 
 }  // namespace

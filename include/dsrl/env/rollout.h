@@ -28,6 +28,9 @@ struct Trajectory {
   std::vector<Vector> actions;
   std::vector<double> rewards;
   std::vector<StateMarks> marks;
+  /// Per input a_k: a run-time shield applied its fallback instead of the controller's action.
+  /// Empty where no shield acted.
+  std::vector<bool> intervened;
   void clear();
 };
 

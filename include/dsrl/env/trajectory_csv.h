@@ -11,7 +11,9 @@
 // and one row per state s_k of each trajectory: its label (the evaluation state's index, the
 // episode's number), k, the state, the plant input a_k applied at s_k (empty on the last state),
 // the reward r_k paid on reaching s_k (empty at k = 0 and where no episode paid one), and the marks
-// of s_k as 0 or 1. Numbers are written so that they read back as the same double ("nan", "inf"
+// of s_k as 0 or 1. When a shield acted on some trajectory (Trajectory::intervened), a last column
+// `intervened` says per row whether a_k was the shield's fallback (0 or 1; empty on the last state).
+// Numbers are written so that they read back as the same double ("nan", "inf"
 // for states that are not finite).
 
 #include <iosfwd>

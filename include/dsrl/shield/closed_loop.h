@@ -76,12 +76,30 @@ struct ShieldedEvaluation {
 nlohmann::json to_json(const ShieldedEvaluation& evaluation);
 
 /// One shielded episode from each state, config.threads at a time; state i's searches draw from
-/// Rng(seed) split i times, its disturbance from stream i: the result does not depend on the
-/// thread count (the times aside).
+/// the i-th generator split from Rng(config.seed), its disturbance from stream i: the result does
+/// not depend on the thread count (the times aside). Without a shield (null) the controller acts
+/// alone (every check `pass`), on the disturbed plant if one is given.
 /// @throws InvalidArgument for no states, threads < 1, or what run_shielded throws.
 ShieldedEvaluation evaluate_shielded(const env::Env& prototype, const env::PolicyFactory& policy,
-                                     const std::vector<Vector>& states, const ShieldConfig& shield,
+                                     const std::vector<Vector>& states, const ShieldConfig* shield,
                                      const eval::EvaluationConfig& config,
                                      const Disturbance* disturbance = nullptr);
+
+/// What dsrl eval --shield / --disturbance adds to an evaluation's record: {"disturbance": {...},
+/// "disturbed": the controller alone on the disturbed plant (with a disturbance), "shield": the
+/// shielded evaluation with its configuration (with a shield)}. At least one of the two is given.
+/// @throws InvalidArgument if neither is, or as evaluate_shielded.
+nlohmann::json shield_record(const env::Env& prototype, const env::PolicyFactory& policy,
+                             const std::vector<Vector>& states, const ShieldConfig* shield,
+                             const eval::EvaluationConfig& config, const Disturbance* disturbance);
+
+/// One line per part of shield_record: "shielded: deadline-safe 0.998 [...] ...".
+std::string shield_record_text(const nlohmann::json& record);
+
+/// `episodes` episodes one after the other, each from a state drawn from the initial box with rng
+/// (which also drives the shield's searches, and may be the one a random controller draws from).
+/// @throws InvalidArgument if episodes < 1; as run_shielded.
+std::vector<ShieldedEpisode> play_shielded(const env::Env& prototype, env::Policy& controller, Rng& rng,
+                                           int episodes, const ShieldConfig& config);
 
 }  // namespace dsrl::shield
