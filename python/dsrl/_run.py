@@ -140,7 +140,8 @@ class Run:
 
 
 def evaluate(policy, task=None, points=1000, seed=0, *, obs=None, reward=None, deadline=None,
-             threads=1, confidence=0.95, interval="wilson", episodes=False, **reward_params):
+             threads=1, confidence=0.95, interval="wilson", episodes=False, shield=False,
+             shield_budget=None, shield_search=True, margin=0.0, disturbance=None, **reward_params):
     """The deadline-safe rate of a deterministic policy on `points` initial states drawn
     uniformly from the task's initial box with `seed` (eval::evaluate; the same states as
     `dsrl eval --seed`).
@@ -156,12 +157,24 @@ def evaluate(policy, task=None, points=1000, seed=0, *, obs=None, reward=None, d
     failure_rate, miss_rate) and counts (deadline_safe, reached, collided, failed, missed),
     mean_reach_step, mean_return, mean_return_to_reach, and the settings; with episodes=True
     also one dict per episode.
+
+    shield=True also evaluates the policy behind the deadline-safe shield (`dsrl eval --shield`,
+    docs/SHIELD.md) on the same states: the dict's "shield" holds the shielded rate, the share of
+    states with a first plan, the intervention rate and the shield's time per step. shield_budget
+    ("N" iterations or a time such as "5ms"), shield_search and margin are --shield-budget,
+    --shield-search on/off and --margin. disturbance ("W" or "W,P", --disturbance) evaluates on a
+    disturbed plant as well: "disturbed" holds the policy's rate alone there, and the shielded
+    rate is then measured on it too.
     """
     for what, value in (("obs", obs), ("reward", reward), ("interval", interval)):
         if value is not None and not isinstance(value, str):
             raise _dsrl.InvalidArgument(f"evaluate: {what} must be a name (a str)")
+    if shield_budget is not None and not isinstance(shield_budget, str):
+        shield_budget = str(shield_budget)
+    shield_options = {"shield": bool(shield), "budget": shield_budget, "search": bool(shield_search),
+                      "margin": float(margin), "disturbance": disturbance}
     return _dsrl.evaluate(policy, task, points, seed, obs, reward, deadline, threads, confidence,
-                          interval, bool(episodes), reward_params)
+                          interval, bool(episodes), reward_params, shield_options)
 
 
 def optimal(task, deadline=None, points=1000, seed=0, *, threads=1, max_iterations=150,

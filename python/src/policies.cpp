@@ -24,6 +24,7 @@
 #include "dsrl/run/evaluate.h"
 #include "dsrl/run/progress.h"
 #include "dsrl/run/train.h"
+#include "dsrl/shield/closed_loop.h"
 
 namespace dsrl::python {
 namespace {
@@ -284,10 +285,32 @@ eval::IntervalMethod interval_method(const std::string& name) {
   return eval::parse_interval_method(name);
 }
 
+/// The shield of evaluate's shield options ({"shield": bool, "budget": str or None, "search": bool,
+/// "margin": float}), none when "shield" is false.
+std::optional<shield::ShieldConfig> shield_config(const py::dict& o) {
+  const bool on = o.contains("shield") && o["shield"].cast<bool>();
+  const bool others = (o.contains("budget") && !o["budget"].is_none()) ||
+                      (o.contains("margin") && o["margin"].cast<double>() != 0.0) ||
+                      (o.contains("search") && !o["search"].cast<bool>());
+  require(on || !others, "evaluate: shield_budget, shield_search and margin go with shield=True");
+  if (!on) return std::nullopt;
+  shield::ShieldConfig c;
+  if (o.contains("budget") && !o["budget"].is_none()) c.step_budget = shield::parse_budget(o["budget"].cast<std::string>());
+  if (o.contains("search")) c.search = o["search"].cast<bool>();
+  if (o.contains("margin")) c.margin = o["margin"].cast<double>();
+  return c;
+}
+
+/// {"disturbance": "W" or "W,P" or None}, drawn from the evaluation's seed.
+std::optional<shield::Disturbance> shield_disturbance(const py::dict& o, std::uint64_t seed) {
+  if (!o.contains("disturbance") || o["disturbance"].is_none()) return std::nullopt;
+  return shield::parse_disturbance(py::str(o["disturbance"]).cast<std::string>(), seed);
+}
+
 py::dict evaluate(py::handle policy, py::handle task_object, int points, py::handle seed_object,
                   py::handle obs_object, py::handle reward_object, py::handle deadline_object,
                   int threads, double confidence, const std::string& interval, bool episodes,
-                  py::dict reward_params) {
+                  py::dict reward_params, py::dict shield_options) {
   PolicyHandle* handle =
       py::isinstance<PolicyHandle>(policy) ? &policy.cast<PolicyHandle&>() : nullptr;
   if (handle == nullptr && !PyCallable_Check(policy.ptr()))
@@ -346,11 +369,22 @@ py::dict evaluate(py::handle policy, py::handle task_object, int points, py::han
     factory = [callable, discrete]() { return std::make_unique<PythonPolicy>(callable, discrete); };
   }
   eval::EvaluationResult result;
+  nlohmann::json shielded;
   {
+    const std::optional<shield::ShieldConfig> sc = shield_config(shield_options);
+    const std::optional<shield::Disturbance> disturbance = shield_disturbance(shield_options, ec.seed);
     py::gil_scoped_release release;
     result = eval::evaluate(prototype, factory, ec);
+    if (sc || disturbance) {
+      eval::EvaluationConfig plain = ec;
+      plain.keep_episodes = false;
+      shielded = shield::shield_record(prototype, factory, eval::evaluation_states(prototype.task(), ec.points, ec.seed),
+                                       sc ? &*sc : nullptr, plain, disturbance ? &*disturbance : nullptr);
+    }
   }
   py::dict out = to_python(run::to_json(result, ec));
+  if (!shielded.is_null())
+    for (const auto& [k, v] : shielded.items()) out[py::str(k)] = to_python(v);
   out["task"] = prototype.task().name();
   out["obs"] = obs;
   out["reward"] = reward;
@@ -553,7 +587,7 @@ void bind_policies(py::module_& m) {
   m.def("evaluate", &evaluate, py::arg("policy"), py::arg("task"), py::arg("points"),
         py::arg("seed"), py::arg("obs"), py::arg("reward"), py::arg("deadline"),
         py::arg("threads"), py::arg("confidence"), py::arg("interval"), py::arg("episodes"),
-        py::arg("reward_params"));
+        py::arg("reward_params"), py::arg("shield_options") = py::dict());
   m.def("optimal", &optimal, py::arg("task"), py::arg("deadline"), py::arg("points"),
         py::arg("seed"), py::arg("threads"), py::arg("max_iterations"), py::arg("max_starts"),
         py::arg("max_seconds"), py::arg("per_point"));
