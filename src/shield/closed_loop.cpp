@@ -44,6 +44,7 @@ ShieldedEpisode run_episode(const env::Env& prototype, env::Policy& controller, 
       const StepDecision& d = shield->step(episode, rng);
       out.checks.push_back(d.check);
       out.seconds.push_back(d.seconds);
+      out.cpu_seconds.push_back(d.cpu_seconds);
       r = episode.step(d.action);
     } else {
       observation.col(0) = episode.observation();
@@ -106,7 +107,10 @@ nlohmann::json to_json(const ShieldedEpisode& episode, double dt) {
                         {"checks", checks},
                         {"interventions", interventions},
                         {"dt", dt}};
-  if (!episode.seconds.empty()) out["seconds"] = times_json(time_stats(episode.seconds));
+  if (!episode.seconds.empty()) {
+    out["seconds"] = times_json(time_stats(episode.seconds));
+    out["cpu_seconds"] = times_json(time_stats(episode.cpu_seconds));
+  }
   return out;
 }
 
@@ -125,6 +129,7 @@ nlohmann::json to_json(const ShieldedEvaluation& e) {
           {"search_rate", e.steps ? static_cast<double>(e.searched) / e.steps : 0.0},
           {"steps", e.steps},
           {"shield_seconds", times_json(e.time)},
+          {"shield_cpu_seconds", times_json(e.cpu_time)},
           {"dt", e.dt}};
 }
 
@@ -186,7 +191,7 @@ ShieldedEvaluation evaluate_shielded(const env::Env& prototype, const env::Polic
   ShieldedEvaluation out;
   std::vector<env::EpisodeSummary> summaries;
   summaries.reserve(episodes.size());
-  std::vector<double> seconds;
+  std::vector<double> seconds, cpu_seconds;
   for (const ShieldedEpisode& e : episodes) {
     summaries.push_back(e.episode);
     if (e.source != PlanSource::none) {
@@ -197,9 +202,13 @@ ShieldedEvaluation evaluate_shielded(const env::Env& prototype, const env::Polic
     out.interventions += e.interventions();
     out.searched += std::count(e.checks.begin(), e.checks.end(), Check::search);
     seconds.insert(seconds.end(), e.seconds.begin(), e.seconds.end());
+    cpu_seconds.insert(cpu_seconds.end(), e.cpu_seconds.begin(), e.cpu_seconds.end());
   }
   out.result = eval::summarize(std::move(summaries), prototype.deadline(), config);
-  if (!seconds.empty()) out.time = time_stats(std::move(seconds));
+  if (!seconds.empty()) {
+    out.time = time_stats(std::move(seconds));
+    out.cpu_time = time_stats(std::move(cpu_seconds));
+  }
   out.dt = prototype.task().dt();
   if (config.keep_episodes) out.episodes = std::move(episodes);
   return out;
@@ -244,15 +253,17 @@ std::string shield_record_text(const nlohmann::json& record) {
   if (record.contains("shield")) {
     const nlohmann::json& s = record["shield"];
     const nlohmann::json& t = s["shield_seconds"];
+    const nlohmann::json& c = s["shield_cpu_seconds"];
     out += fmt::format("shielded{}: deadline-safe {:.3f} [{:.3f}, {:.3f}]; first plan on {:.3f} of the states ({:.3f} of "
-                       "those deadline-safe); interventions {:.4f} of steps, searches {:.4f}; shield time median "
-                       "{:.3g} s, p99 {:.3g} s, max {:.3g} s (dt {} s)\n",
+                       "those deadline-safe); interventions {:.4f} of steps, searches {:.4f}; shield time per step "
+                       "median {:.3g} s, p99 {:.3g} s, max {:.3g} s (CPU: p99 {:.3g} s, max {:.3g} s; dt {} s)\n",
                        s["margin"].get<double>() > 0 ? fmt::format(" (margin {})", s["margin"].get<double>()) : "",
                        s["shielded_rate"].get<double>(), s["shielded_ci"][0].get<double>(),
                        s["shielded_ci"][1].get<double>(), s["guaranteed_rate"].get<double>(),
                        s["guaranteed_safe_rate"].get<double>(), s["intervention_rate"].get<double>(),
                        s["search_rate"].get<double>(), t["median"].get<double>(), t["p99"].get<double>(),
-                       t["max"].get<double>(), s["dt"].get<double>());
+                       t["max"].get<double>(), c["p99"].get<double>(), c["max"].get<double>(),
+                       s["dt"].get<double>());
   }
   return out;
 }

@@ -7,6 +7,7 @@
 #include <fmt/format.h>
 
 #include <cmath>
+#include <ctime>
 
 #include "dsrl/core/error.h"
 #include "dsrl/eval/witness.h"
@@ -17,6 +18,12 @@ namespace dsrl::shield {
 namespace {
 
 using Clock = std::chrono::steady_clock;
+
+double thread_cpu_seconds() {
+  timespec t{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+  return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
+}
 
 void require_euclidean(const Region& region, const char* what) {
   require(region.has_euclidean_distance(),
@@ -289,6 +296,7 @@ PlanSource Shield::reset(const env::Env& episode, Rng& rng, std::optional<std::s
 
 const StepDecision& Shield::step(const env::Env& episode, Rng& rng) {
   const Clock::time_point start = Clock::now();
+  const double cpu_start = thread_cpu_seconds();
   require(started_, "shield: call reset() before step()");
   require(!episode.episode_done(), "shield: the episode has ended");
   require(episode.t() == t_, "shield: the episode is at step {}, the shield at step {}", episode.t(), t_);
@@ -347,6 +355,7 @@ const StepDecision& Shield::step(const env::Env& episode, Rng& rng) {
   }
   ++t_;
   decision_.seconds = std::chrono::duration<double>(Clock::now() - start).count();
+  decision_.cpu_seconds = thread_cpu_seconds() - cpu_start;
   return decision_;
 }
 

@@ -7,24 +7,22 @@
 #include "dsrl/core/error.h"
 #include "dsrl/shield/closed_loop.h"
 #include "dsrl/shield/disturbance.h"
+#include "eval/integrator_task.h"
+#include "shield/task_copy_internal.h"
 
 namespace dsrl::shield {
 namespace {
 
 // x_{k+1} = x_k + u_k exactly, |u| <= 1, target [-0.5, 0.5]: from x0 the target is reachable by
 // step T iff x0 <= T + 0.5.
-task::Task integrator(int deadline, std::optional<Box> limit = std::nullopt, bool box_wall = false) {
-  task::TaskDefinition d;
-  d.name = "integrator";
-  d.plant = std::make_unique<plant::LinearPlant>(Matrix::Zero(1, 1), Matrix::Ones(1, 1), 1.0,
-                                                 plant::LinearPlant::Time::continuous);
-  d.actions = task::ActionSpace::box(make_vector({-1}), make_vector({1}));
-  d.initial = Box(make_vector({0}), make_vector({10}));
-  d.target = Region(Ball(make_vector({0}), 0.5));
-  if (box_wall) d.unsafe.emplace_back(Box(make_vector({-3.5}), make_vector({-2.5})));
-  d.unsafe.emplace_back(Ball(make_vector({-10}), 1.5));
-  d.state_limit = limit;
-  d.deadline = deadline;
+task::Task integrator(int deadline) { return eval::testing::integrator_task(deadline, false); }
+
+// The same with an unsafe box [-3.5, -2.5], an unsafe ball of radius 1.5 around -10 and the state
+// limit [-20, 20].
+task::Task walled_integrator() {
+  task::TaskDefinition d = detail::definition_of(integrator(12));
+  d.unsafe = {Region(Box(make_vector({-3.5}), make_vector({-2.5}))), Region(Ball(make_vector({-10}), 1.5))};
+  d.state_limit = Box(make_vector({-20}), make_vector({20}));
   return task::Task(std::move(d));
 }
 
@@ -152,7 +150,7 @@ TEST(ParseBudget, IterationsOrTime) {
 }
 
 TEST(ConservativeTask, ShrinksTheTargetAndGrowsTheRest) {
-  const task::Task task = integrator(12, Box(make_vector({-20}), make_vector({20})), true);
+  const task::Task task = walled_integrator();
   const task::Task judge = conservative_task(task, 0.2);
   // target radius 0.5 - 0.2 = 0.3
   EXPECT_TRUE(judge.target().contains(make_vector({0.29})));

@@ -24,7 +24,8 @@ struct ShieldedEpisode {
   env::Trajectory trajectory;
   env::EpisodeSummary episode;
   std::vector<Check> checks;     ///< one per step
-  std::vector<double> seconds;   ///< one per step: the shield's decision time
+  std::vector<double> seconds;   ///< one per step: the shield's decision time (wall clock)
+  std::vector<double> cpu_seconds;  ///< one per step: the decision's CPU time
   PlanSource source = PlanSource::none;
   std::vector<Vector> initial_plan;  ///< the first plan (T inputs; empty without guarantee)
   int interventions() const;
@@ -42,7 +43,7 @@ ShieldedEpisode run_shielded(const env::Env& prototype, env::Policy& controller,
 
 /// {"source": where the first plan came from, "guaranteed", "initial_plan": [[...]] (T inputs, or
 /// empty), "checks": [one per step], "interventions": [the 0-based steps where the fallback was
-/// applied], "seconds": {"median", "p99", "max"}, "dt"}.
+/// applied], "seconds" and "cpu_seconds": {"median", "p99", "max"}, "dt"}.
 nlohmann::json to_json(const ShieldedEpisode& episode, double dt);
 
 /// "shield: first plan from the witness search; 2 interventions (steps 3, 4) in 20 steps, ..."
@@ -63,7 +64,8 @@ struct ShieldedEvaluation {
   long steps = 0;
   long interventions = 0;
   long searched = 0;               ///< steps decided by a per-step witness search
-  TimeStats time;
+  TimeStats time;      ///< of the decision times, wall clock
+  TimeStats cpu_time;  ///< of the decisions' CPU times
   double dt = 0.0;
   std::vector<ShieldedEpisode> episodes;  ///< with EvaluationConfig::keep_episodes
   double guaranteed_rate() const { return result.points ? static_cast<double>(guaranteed) / result.points : 0.0; }
@@ -71,8 +73,8 @@ struct ShieldedEvaluation {
 };
 
 /// {"shielded_rate", "shielded_ci", "guaranteed_rate", "guaranteed_safe_rate" (of the guaranteed
-/// states), "intervention_rate" (of all steps), "search_rate", "shield_seconds": {"median", "p99",
-/// "max"}, "dt", the shielded outcome counts}.
+/// states), "intervention_rate" (of all steps), "search_rate", "shield_seconds" (wall clock) and
+/// "shield_cpu_seconds": {"median", "p99", "max"}, "dt", the shielded outcome counts}.
 nlohmann::json to_json(const ShieldedEvaluation& evaluation);
 
 /// One shielded episode from each state, config.threads at a time; state i's searches draw from

@@ -74,6 +74,9 @@ struct StepDecision {
   Check check = Check::pass;
   bool intervened() const { return check == Check::rejected; }
   double seconds = 0.0;  ///< wall-clock time of the decision, the controller's own call included
+  /// The calling thread's CPU time of the decision: what it costs without the waits of a shared
+  /// machine.
+  double cpu_seconds = 0.0;
 };
 
 /// Where the first plan came from.
