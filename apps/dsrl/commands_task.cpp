@@ -88,6 +88,23 @@ std::string vector_text(const Vector& x) {
 
 nlohmann::json optional_step(const std::optional<int>& k) { return k ? nlohmann::json(*k) : nlohmann::json(nullptr); }
 
+// Plant inputs held over each period, ';' between steps and ',' between components (--actions).
+std::vector<Vector> parse_inputs(std::string_view rest, int action_dim, const std::string& option) {
+  std::vector<Vector> inputs;
+  while (true) {
+    const std::size_t semicolon = rest.find(';');
+    const std::string_view item = rest.substr(0, semicolon);
+    const std::vector<double> u = parse_number_list(item, fmt::format("{} step {}", option, inputs.size() + 1));
+    require(static_cast<int>(u.size()) == action_dim,
+            fmt::format("{} step {} has {} components but the plant takes {}", option, inputs.size() + 1, u.size(),
+                        action_dim));
+    inputs.emplace_back(Eigen::Map<const Vector>(u.data(), static_cast<Eigen::Index>(u.size())));
+    if (semicolon == std::string_view::npos) break;
+    rest.remove_prefix(semicolon + 1);
+  }
+  return inputs;
+}
+
 void add_simulate(CLI::App& app) {
   auto* cmd = app.add_subcommand(
       "simulate",
@@ -97,7 +114,7 @@ void add_simulate(CLI::App& app) {
   struct Options {
     std::shared_ptr<ControllerOptions> controller = std::make_shared<ControllerOptions>();
     std::shared_ptr<ShieldOptions> shield = std::make_shared<ShieldOptions>();
-    std::string x0, actions, trajectories_csv;
+    std::string x0, actions, trajectories_csv, shield_plan;
     std::optional<int> steps;
     std::uint64_t seed = 0;
     bool json = false;
@@ -128,6 +145,9 @@ void add_simulate(CLI::App& app) {
                   "draws it)");
   add_shield_options(cmd, o->shield);
   cmd->add_option("--seed", o->seed, "With --shield: the seed of its witness searches")->capture_default_str();
+  cmd->add_option("--shield-plan", o->shield_plan,
+                  "With --shield: the first plan (T plant inputs as --actions writes them, e.g. the initial_plan "
+                  "of an earlier --json), checked, instead of the shield's own");
   cmd->add_flag("--json", o->json,
                 "Print one JSON object: {\"states\": [[...]], \"actions\": [[...]], \"rewards\", "
                 "\"in_target\", \"in_unsafe\", \"outside_limits\"} (closed loop: also \"end\", \"episode\"; "
@@ -142,6 +162,7 @@ void add_simulate(CLI::App& app) {
     require(closed || (!o->steps && !c.observation && !c.deadline && c.clip == "off" && !o->shield->on),
             "--steps, --obs, --deadline, --clip and --shield are for a closed loop (--run or --controller)");
     require(!o->shield->on || !o->steps, "--shield plays one episode (T steps): --steps does not apply");
+    require(o->shield->on || o->shield_plan.empty(), "--shield-plan goes with --shield");
     const std::vector<double> x0_values = parse_number_list(o->x0, "--x0");
     const Vector x0 = Eigen::Map<const Vector>(x0_values.data(), static_cast<Eigen::Index>(x0_values.size()));
     std::optional<task::Task> task;
@@ -161,7 +182,11 @@ void add_simulate(CLI::App& app) {
       env::ClosedLoop loop;
       if (o->shield->on) {
         Rng rng(o->seed);
-        shield::ShieldedEpisode shielded = shield::run_shielded(env, *policy, x0, o->shield->config(), rng);
+        std::optional<std::vector<Vector>> plan;
+        if (!o->shield_plan.empty()) plan = parse_inputs(o->shield_plan, env.action_dim(), "--shield-plan");
+        shield::ShieldedEpisode shielded =
+            plan ? shield::run_shielded(env, *policy, x0, o->shield->config(), rng, *plan)
+                 : shield::run_shielded(env, *policy, x0, o->shield->config(), rng);
         extra["shield"] = shield::to_json(shielded, env.task().dt());
         loop.trajectory = std::move(shielded.trajectory);
         loop.episode = shielded.episode;
@@ -198,19 +223,7 @@ void add_simulate(CLI::App& app) {
       const task::Task& t = *task;
       require(static_cast<int>(x0.size()) == t.state_dim(),
               fmt::format("--x0 has {} entries but task '{}' has {} states", x0.size(), t.name(), t.state_dim()));
-      std::vector<Vector> inputs;
-      std::string_view rest = o->actions;
-      while (true) {
-        const std::size_t semicolon = rest.find(';');
-        const std::string_view item = rest.substr(0, semicolon);
-        const std::vector<double> u = parse_number_list(item, fmt::format("--actions step {}", inputs.size() + 1));
-        require(static_cast<int>(u.size()) == t.plant().action_dim(),
-                fmt::format("--actions step {} has {} components but the plant takes {}", inputs.size() + 1,
-                            u.size(), t.plant().action_dim()));
-        inputs.emplace_back(Eigen::Map<const Vector>(u.data(), static_cast<Eigen::Index>(u.size())));
-        if (semicolon == std::string_view::npos) break;
-        rest.remove_prefix(semicolon + 1);
-      }
+      const std::vector<Vector> inputs = parse_inputs(o->actions, t.plant().action_dim(), "--actions");
       path = env::simulate(t, x0, inputs);
       header = fmt::format("task {} (dt = {} s), open loop, {} inputs from x0 = {}\n", t.name(), t.dt(),
                            inputs.size(), vector_text(x0));

@@ -55,6 +55,26 @@ TEST(ShieldCli, WithTheSearchOffTheFirstPlanIsTheControllersOwn) {
   for (const auto& c : s.at("checks")) EXPECT_NE(c, "search");
 }
 
+TEST(ShieldCli, AFirstPlanFromAnEarlierRunIsTakenBack) {
+  const CommandResult first = run_dsrl("simulate --run " + shield_run() + " --x0 1,0,0 --shield --json");
+  ASSERT_EQ(first.exit_code, 0) << first.err;
+  const auto plan = nlohmann::json::parse(first.out).at("shield").at("initial_plan");
+  ASSERT_EQ(plan.size(), 15u) << "a witness exists from x0 = (1, 0, 0): it is 0.57 from the target";
+  std::string text;
+  for (const auto& u : plan) text += (text.empty() ? "" : ";") + nlohmann::json(u.at(0).get<double>()).dump();
+  const CommandResult again = run_dsrl("simulate --run " + shield_run() +
+                                       " --x0 1,0,0 --shield --shield-search off --json --shield-plan '" + text + "'");
+  ASSERT_EQ(again.exit_code, 0) << again.err;
+  const auto j = nlohmann::json::parse(again.out);
+  EXPECT_EQ(j.at("shield").at("source"), "given");
+  EXPECT_EQ(j.at("shield").at("initial_plan"), plan);
+  EXPECT_TRUE(j.at("episode").at("deadline_safe").get<bool>());
+  const CommandResult shorter = run_dsrl("simulate --run " + shield_run() + " --x0 1,0,0 --shield --shield-plan '1;2'");
+  EXPECT_NE(shorter.exit_code, 0);
+  EXPECT_TRUE(one_line(shorter.err)) << shorter.err;
+  EXPECT_NE(shorter.err.find("initial plan has 2 inputs"), std::string::npos) << shorter.err;
+}
+
 TEST(ShieldCli, RolloutOfARandomControllerKeepsTheDeadlineWhereAPlanExists) {
   const std::string dir = make_temp_dir();
   const CommandResult r = run_dsrl("rollout --task dcmotor --deadline 20 --policy random --episodes 6 --seed 4 "
