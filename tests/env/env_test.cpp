@@ -151,3 +151,43 @@ TEST(Env, PendulumObservationIsCosSinSpeed) {
 
 }  // namespace
 }  // namespace dsrl::env
+
+namespace dsrl::env {
+namespace {
+
+// x_{k+1} = x_k + gain u_k, |u| <= 1, target [-0.5, 0.5] around 0, T = 5.
+task::Task scaled_integrator(double gain) {
+  task::TaskDefinition d;
+  d.name = "integrator";
+  d.plant = std::make_unique<plant::LinearPlant>(Matrix::Identity(1, 1), Matrix::Constant(1, 1, gain), 1.0,
+                                                 plant::LinearPlant::Time::discrete);
+  d.actions = task::ActionSpace::box(make_vector({-1}), make_vector({1}));
+  d.initial = Box(make_vector({0}), make_vector({10}));
+  d.target = Region(Ball(make_vector({0}), 0.5));
+  d.deadline = 5;
+  return task::Task(std::move(d));
+}
+
+TEST(Env, AnEpisodeContinuesUnderAnotherPlant) {
+  EnvConfig config;
+  config.observation = ObservationKind::rmdp;
+  Env a(scaled_integrator(1.0), config), b(scaled_integrator(0.5), config);
+  a.reset(make_vector({3}));
+  a.step(make_vector({-1}));  // 2
+  a.step(make_vector({-1}));  // 1
+  b.assign_episode(a);
+  EXPECT_EQ(b.t(), 2);
+  EXPECT_EQ(b.state()[0], 1.0);
+  EXPECT_EQ(b.observation(), a.observation());
+  EXPECT_EQ(b.balance(), a.balance());
+  b.step(make_vector({-1}));  // 1 - 0.5 = 0.5: in the target at step 3
+  a.step(make_vector({-1}));  // 0
+  EXPECT_EQ(b.state()[0], 0.5);
+  EXPECT_EQ(b.summary().reach_step, 3);
+  EXPECT_EQ(a.state()[0], 0.0);
+  Env other(scaled_integrator(1.0), EnvConfig{});
+  EXPECT_THROW(other.assign_episode(a), InvalidArgument);  // rmdp-compact: another observation size
+}
+
+}  // namespace
+}  // namespace dsrl::env

@@ -84,6 +84,30 @@ TEST(TrajectoryCsv, ReadsBackWhatWasWrittenWithTheTask) {
   }
 }
 
+TEST(TrajectoryCsv, AShieldsInterventionsGetAColumnAndReadBack) {
+  const task::Task task = planar_task();
+  Trajectory shielded = example();
+  shielded.intervened = {false, true, true};
+  // A trajectory without a shield beside one with: its flags are written as 0.
+  const std::vector<Trajectory> trajectories = {shielded, example()};
+  const std::vector<int> labels = {0, 1};
+  std::ostringstream text;
+  write_trajectories_csv(text, task, trajectories, labels);
+  EXPECT_NE(text.str().find("outside_limits,intervened\n0,0,0.1,0.2,1,-1,,0,0,0,0\n0,1,1.1,-0.8,1,-1,0.5,0,0,0,1\n"),
+            std::string::npos)
+      << text.str();
+  EXPECT_NE(text.str().find("\n0,3,nan,0.3333333333333333,,,,0,0,1,\n1,0,"), std::string::npos) << text.str();
+  const TrajectoryFile file = read_trajectories_csv(write_file("s.csv", text.str()));
+  ASSERT_EQ(file.trajectories.size(), 2u);
+  EXPECT_EQ(file.trajectories[0].intervened, shielded.intervened);
+  EXPECT_EQ(file.trajectories[1].intervened, (std::vector<bool>{false, false, false}));
+  Trajectory wrong = example();
+  wrong.intervened = {true};
+  std::ostringstream out;
+  const std::vector<int> one = {0};
+  EXPECT_THROW(write_trajectories_csv(out, task, std::span<const Trajectory>(&wrong, 1), one), InvalidArgument);
+}
+
 TEST(TrajectoryCsv, RefusesTrajectoriesThatDoNotFitTheTask) {
   const task::Task task = planar_task();
   std::ostringstream out;
