@@ -14,7 +14,6 @@
 // shrunk, the unsafe sets grown and the state limit shrunk by it, so that a plant the shield does
 // not know exactly still keeps the deadline when its states stay within the margin of the model's.
 
-#include <chrono>
 #include <optional>
 #include <span>
 #include <string>
@@ -91,7 +90,8 @@ class Shield {
   /// `prototype` fixes the model (task, observation, reward, deadline, clipping); `controller` is
   /// called on the episode's observations (one column at a time) and must outlive the shield.
   /// @throws InvalidArgument for a task with discrete actions (the witness search and the plans
-  /// are plant inputs), or what conservative_task throws for config.margin.
+  /// are plant inputs), a budget with a limit < 1 (iterations, starts) or <= 0 (seconds), or what
+  /// conservative_task throws for config.margin.
   Shield(const env::Env& prototype, env::Policy& controller, ShieldConfig config);
 
   const env::Env& model() const { return model_; }
