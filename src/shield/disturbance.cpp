@@ -6,7 +6,7 @@
 #include <string>
 
 #include "dsrl/core/error.h"
-#include "task_copy_internal.h"
+#include "shield_internal.h"
 
 namespace dsrl::shield {
 
@@ -48,16 +48,10 @@ Matrix perturbed(const Matrix& m, double bound, Rng& rng) {
 }
 
 double parse_bound(const std::string& item, std::string_view text) {
-  std::size_t used = 0;
-  double value = 0.0;
-  try {
-    value = std::stod(item, &used);
-  } catch (const std::exception&) {
-    used = 0;
-  }
-  require(used == item.size() && !item.empty() && std::isfinite(value) && value >= 0.0,
+  const std::optional<double> value = detail::finite_number(item);
+  require(value && *value >= 0.0,
           "--disturbance '{}': expected W or W,P with numbers >= 0 (state bound, relative parameter bound)", text);
-  return value;
+  return *value;
 }
 
 }  // namespace

@@ -12,7 +12,7 @@
 
 #include "dsrl/core/error.h"
 #include "dsrl/eval/witness.h"
-#include "task_copy_internal.h"
+#include "shield_internal.h"
 
 namespace dsrl::shield {
 
@@ -113,15 +113,9 @@ eval::SearchBudget parse_budget(std::string_view text) {
     number = s.substr(0, s.size() - 1);
     unit = 1.0;
   }
-  std::size_t used = 0;
-  double value = 0.0;
-  try {
-    value = std::stod(number, &used);
-  } catch (const std::exception&) {
-    used = 0;
-  }
-  require(used == number.size() && !number.empty() && std::isfinite(value) && value > 0.0 &&
-              (unit > 0.0 || value == std::floor(value)),
+  const std::optional<double> parsed = detail::finite_number(number);
+  const double value = parsed.value_or(0.0);
+  require(value > 0.0 && (unit > 0.0 || value == std::floor(value)),
           "--shield-budget '{}': expected iterations N >= 1, or a time like 5ms or 0.01s (> 0)", text);
   eval::SearchBudget budget = ShieldConfig{}.step_budget;
   if (unit > 0.0) {

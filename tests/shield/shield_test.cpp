@@ -8,7 +8,7 @@
 #include "dsrl/shield/closed_loop.h"
 #include "dsrl/shield/disturbance.h"
 #include "eval/integrator_task.h"
-#include "shield/task_copy_internal.h"
+#include "shield/shield_internal.h"
 
 namespace dsrl::shield {
 namespace {
