@@ -70,6 +70,30 @@ TEST(Shield, KeepsTheDeadlineAgainstAControllerThatRunsAway) {
   }
 }
 
+TEST(Shield, TheChecksRunInOrder) {
+  // Plan: -1 for 12 steps from 8. +1 every step: from 9 the controller's own rollout never reaches,
+  // the plan shifted (11 x -1) reaches 0 at step 10: accepted as `fallback`. From 10 the shifted
+  // plan (10 x -1) reaches 0 at step 12: `fallback` again. From 11 with 9 steps left nothing
+  // reaches (11 > 9.5), so the search fails too: rejected, the plan's -1 takes the state back to 9.
+  const env::Env env = plain_env(integrator(12));
+  ConstantPolicy away(1.0);
+  for (bool search : {true, false}) {
+    ShieldConfig config;
+    config.search = search;
+    Rng rng(8);
+    const std::vector<Vector> plan(12, make_vector({-1}));
+    const ShieldedEpisode e = run_shielded(env, away, make_vector({8}), config, rng, plan);
+    ASSERT_EQ(e.checks.size(), 12u);
+    EXPECT_EQ(e.checks[0], Check::fallback);
+    EXPECT_EQ(e.checks[1], Check::fallback);
+    EXPECT_EQ(e.checks[2], Check::rejected);
+    EXPECT_EQ(e.trajectory.states[3][0], 9.0);
+    EXPECT_TRUE(e.episode.deadline_safe);
+    for (std::size_t k = 0; k < e.checks.size(); ++k)
+      EXPECT_EQ(e.trajectory.intervened[k], e.checks[k] == Check::rejected) << k;
+  }
+}
+
 TEST(Shield, WithoutSearchTheFirstPlanIsTheControllersOwnRolloutIfSafe) {
   const env::Env env = plain_env(integrator(12));
   ShieldConfig config;
