@@ -101,7 +101,7 @@ if(DSRL_BUILD_BENCHMARKS)
 endif()
 
 # Modules in dependency order (docs/ARCHITECTURE.md); each folder adds itself only once it exists.
-set(DSRL_MODULES core plant task spec reward env nn agent controller eval run verify experiment)
+set(DSRL_MODULES core plant task spec reward env nn agent controller eval shield run verify experiment)
 foreach(module IN LISTS DSRL_MODULES)
   if(EXISTS ${PROJECT_SOURCE_DIR}/src/${module}/CMakeLists.txt)
     add_subdirectory(src/${module})

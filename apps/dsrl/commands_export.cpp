@@ -16,6 +16,7 @@ struct ExportCliOptions {
   std::string run, format, out, name;
   int batch = 1;
   bool no_verifier = false;
+  bool shield = false;
   bool json = false;
 };
 
@@ -44,6 +45,9 @@ void add_export(CLI::App& app) {
       ->check(CLI::NonNegativeNumber);
   cmd->add_option("--name", o->name, "c: the C prefix of NAME_act and the rest (default: the file's stem)");
   cmd->add_flag("--no-verifier-files", o->no_verifier, "Write the network only");
+  cmd->add_flag("--shield", o->shield,
+                "c: also write the deadline-safe shield (the plant's step, the set tests, the "
+                "observation, the rollout-and-fallback check) in FILE.c/FILE.h (docs/SHIELD_C.md)");
   cmd->add_flag("--json", o->json, "Print {\"files\", \"notes\", \"inputs\", \"observation\", \"flops\"}");
   cmd->callback([o] {
     run::ExportOptions options;
@@ -52,6 +56,7 @@ void add_export(CLI::App& app) {
     options.batch = o->batch;
     options.name = o->name;
     options.verifier_files = !o->no_verifier;
+    options.shield = o->shield;
     const run::ExportResult r = run::export_run(o->run, options);
     std::vector<std::string> inputs;
     for (const controller::InputSlot& slot : r.metadata.inputs) inputs.push_back(controller::input_name(slot));

@@ -2,4 +2,4 @@
 # of runs.
 dsrl_module(run
   SOURCES config.cpp progress.cpp directory.cpp train.cpp guide.cpp evaluate.cpp closed_loop.cpp export.cpp
-  DEPS dsrl_eval dsrl_agent dsrl_controller tomlplusplus::tomlplusplus nlohmann_json::nlohmann_json)
+  DEPS dsrl_eval dsrl_shield dsrl_agent dsrl_controller tomlplusplus::tomlplusplus nlohmann_json::nlohmann_json)

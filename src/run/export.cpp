@@ -10,6 +10,7 @@
 #include "dsrl/controller/verifier.h"
 #include "dsrl/core/error.h"
 #include "dsrl/run/evaluate.h"
+#include "dsrl/shield/c_export.h"
 
 namespace dsrl::run {
 
@@ -48,6 +49,8 @@ void make_parent(const fs::path& file) {
 ExportResult export_run(const std::string& dir, const ExportOptions& options) {
   require(!options.out.empty(), "export: no output file");
   require(options.batch >= 0, "export: batch must be >= 0 (got {})", options.batch);
+  require(!options.shield || options.format == ExportFormat::c,
+          "export: --shield writes C code; it goes with --format c, not {}", to_string(options.format));
   LoadedRun run = open_run(dir);
   require(run.policy.sac != nullptr,
           "run '{}' was trained by {}, whose policy is greedy on a value estimate over discrete "
@@ -82,8 +85,12 @@ ExportResult export_run(const std::string& dir, const ExportOptions& options) {
               "C export: the file name '{}' is not a C identifier; give the C prefix (--name)", stem);
       fs::path header = out;
       header.replace_extension(".h");
+      shield::CShieldOptions shield_options;
+      shield_options.clip_actions = run.env.config().clip_actions;
       const controller::CExport code = controller::with_header_file(
-          controller::to_c(policy, run.env.task(), name), header.filename().string());
+          options.shield ? shield::to_c_shield(policy, run.env.task(), name, shield_options)
+                         : controller::to_c(policy, run.env.task(), name),
+          header.filename().string());
       controller::write_text_file(out.string(), code.source);
       controller::write_text_file(header.string(), code.header);
       result.files.push_back(out.string());

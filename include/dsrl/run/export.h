@@ -41,6 +41,9 @@ struct ExportOptions {
   std::string name;
   /// Also write the verifier's files beside the network.
   bool verifier_files = true;
+  /// c: write the deadline-safe shield with the network (shield::to_c_shield): the plant's step,
+  /// the set tests, the observation and the shield's step rule, in the same NAME.c and NAME.h.
+  bool shield = false;
 };
 
 struct ExportResult {
@@ -53,7 +56,8 @@ struct ExportResult {
 /// Exports the policy of the run in `dir` (its own task copy and deadline).
 /// @throws InvalidArgument for a run whose learner has no network (DGPQ), a task that cannot be
 /// exported (discrete actions, angle features), an empty out, batch < 0, or a C prefix that is not
-/// a C identifier; Error if a file cannot be written; what run::open_run throws.
+/// a C identifier, a shield asked for with another format than c, a task the C shield cannot take
+/// (shield::to_c_shield); Error if a file cannot be written; what run::open_run throws.
 ExportResult export_run(const std::string& dir, const ExportOptions& options);
 
 }  // namespace dsrl::run

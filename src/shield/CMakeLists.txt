@@ -1,0 +1,2 @@
+file(GLOB SHIELD_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+dsrl_module(shield SOURCES ${SHIELD_SOURCES} DEPS dsrl_eval dsrl_controller)
