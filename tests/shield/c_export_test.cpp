@@ -459,6 +459,47 @@ TEST(CShield, RandomControllerIsDeadlineSafeFromEveryWitnessState) {
   EXPECT_GT(accepted, 0);
 }
 
+TEST(CShield, CompilesForEveryObservationAndRewardItTakes) {
+  using env::ObservationKind;
+  using reward::RewardKind;
+  TempDir dir;
+  int compiled = 0;
+  for (const std::string& name : {std::string("dcmotor"), std::string("pendulum")}) {
+    const task::Task task = task::builtin_task(name);
+    for (ObservationKind observation :
+         {ObservationKind::plain, ObservationKind::time, ObservationKind::rmdp, ObservationKind::rmdp_compact}) {
+      for (RewardKind reward : {RewardKind::ds, RewardKind::ds_pac, RewardKind::pbrs, RewardKind::episodic,
+                                RewardKind::distance, RewardKind::native}) {
+        if (reward == RewardKind::native && name != "pendulum") continue;
+        const bool history = reward == RewardKind::ds || reward == RewardKind::ds_pac ||
+                             reward == RewardKind::pbrs || reward == RewardKind::episodic;
+        const controller::ExportedPolicy policy = random_policy(task, observation, reward, 2);
+        if (observation == ObservationKind::rmdp && !history) {
+          EXPECT_THROW(to_c_shield(policy, task, "sh"), InvalidArgument);
+          continue;
+        }
+        for (bool clip : {true, false}) {
+          if (!clip && !(observation == ObservationKind::rmdp_compact && reward == RewardKind::ds)) continue;
+          SCOPED_TRACE(fmt::format("{} {} {} clip {}", name, env::to_string(observation), reward::to_string(reward), clip));
+          CShieldOptions options;
+          options.clip_actions = clip;
+          write_c(to_c_shield(policy, task, "sh", options), dir.path().string());
+          const std::string log = dir.file("cc.log");
+          // Compiling alone (-O0 is quicker; the warnings that need -O2 are checked by the others).
+          std::string compiler = kCompiler;
+          compiler.replace(compiler.find("-O2"), 3, "-O0");
+          ASSERT_EQ(run(compiler + " -c '" + dir.file("sh.c") + "' -o '" + dir.file("sh.o") + "'", log), 0)
+              << read_text(log);
+          ++compiled;
+        }
+      }
+    }
+  }
+  // dcmotor: 4 x 5 pairs, rmdp with distance refused; pendulum: 4 x 6, rmdp with distance and
+  // native refused; once more each without clipping.
+  EXPECT_EQ(compiled, (4 * 5 - 1) + (4 * 6 - 2) + 2);
+}
+
 TEST(CShield, RefusesWhatItCannotWriteInOneLine) {
   const task::Task pendulum = task::builtin_task("pendulum");
   const controller::ExportedPolicy rmdp_native =
