@@ -479,34 +479,7 @@ CExport to_c(const ExportedPolicy& policy, const task::Task& task, std::string_v
     }
     s += fmt::format("  {}_act(obs, act);\n}}\n\n", name);
 
-    // The reward r_t of docs/SEMANTICS.md for the transition to x at step t (collisions and failures
-    // end the episode before a controller would need the next observation).
-    std::string rule;
-    const std::string R = c_double(m.reach_reward);
-    if (ds && (rmdp || compact)) {
-      const std::string before_reach =
-          rew == reward::RewardKind::ds
-              ? "r = e->previous_distance - d;"
-              : fmt::format("r = t < T ? {} - d : {} - e->balance;", c_double(task.target().reach_threshold()),
-                            c_double(m.fail_reward));
-      rule = fmt::format(
-          "  if (first_reach) {{\n"
-          "    r = t < T ? {0} : {0} - e->balance;\n"
-          "    if (t == T) e->balance = 0.0;\n"
-          "  }} else if (!reached_before) {{\n"
-          "    {1}\n"
-          "    e->balance += r;\n"
-          "  }} else {{\n"
-          "    /* equal instalments pay the balance back by the deadline */\n"
-          "    r = -e->balance / (double)(T - t + 1);\n"
-          "    e->balance += r;\n"
-          "  }}\n",
-          R, before_reach);
-    } else if (rmdp && rew == reward::RewardKind::pbrs) {
-      rule = fmt::format("  r = t == T && in_target ? {} : e->previous_distance - d;\n", R);
-    } else if (rmdp && rew == reward::RewardKind::episodic) {
-      rule = fmt::format("  r = t == T && in_target ? {} : 0.0;\n", R);
-    }
+    const std::string rule = c_reward_rule(m, task.target().reach_threshold(), "e");
     s += fmt::format(
         "void {0}_advance({0}_episode* e, const float x[{0}_STATE_DIM]) {{\n"
         "  const int T = {0}_DEADLINE;\n"
@@ -527,6 +500,42 @@ CExport to_c(const ExportedPolicy& policy, const task::Task& task, std::string_v
   }
   code.header += header_bottom(name);
   return code;
+}
+
+std::string c_reward_rule(const PolicyMetadata& m, double reach_threshold, std::string_view episode) {
+  // The reward r_t of docs/SEMANTICS.md for the transition to x at step t (collisions and failures
+  // end the episode before a controller would need the next observation).
+  const env::ObservationKind kind = env::parse_observation_kind(m.observation);
+  const reward::RewardKind rew = reward::parse_reward_kind(m.reward);
+  const bool ds = rew == reward::RewardKind::ds || rew == reward::RewardKind::ds_pac;
+  const bool rmdp = kind == env::ObservationKind::rmdp;
+  const bool compact = kind == env::ObservationKind::rmdp_compact;
+  const std::string R = c_double(m.reach_reward);
+  if (ds && (rmdp || compact)) {
+    const std::string before_reach =
+        rew == reward::RewardKind::ds
+            ? fmt::format("r = {}->previous_distance - d;", episode)
+            : fmt::format("r = t < T ? {} - d : {} - {}->balance;", c_double(reach_threshold),
+                          c_double(m.fail_reward), episode);
+    return fmt::format(
+        "  if (first_reach) {{\n"
+        "    r = t < T ? {0} : {0} - {2}->balance;\n"
+        "    if (t == T) {2}->balance = 0.0;\n"
+        "  }} else if (!reached_before) {{\n"
+        "    {1}\n"
+        "    {2}->balance += r;\n"
+        "  }} else {{\n"
+        "    /* equal instalments pay the balance back by the deadline */\n"
+        "    r = -{2}->balance / (double)(T - t + 1);\n"
+        "    {2}->balance += r;\n"
+        "  }}\n",
+        R, before_reach, episode);
+  }
+  if (rmdp && rew == reward::RewardKind::pbrs) {
+    return fmt::format("  r = t == T && in_target ? {} : {}->previous_distance - d;\n", R, episode);
+  }
+  if (rmdp && rew == reward::RewardKind::episodic) return fmt::format("  r = t == T && in_target ? {} : 0.0;\n", R);
+  return "";
 }
 
 CExport with_header_file(CExport code, std::string_view header_file) {

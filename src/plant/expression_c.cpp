@@ -59,43 +59,26 @@ class Writer {
 
   // muparser's built-in function `name` (MathImpl in muParserTemplateMagic.h) on operands `a`.
   std::string function(const std::string& name, const std::vector<std::string>& a) {
-    auto one = [&](const char* f) {
-      arity(name, a, 1);
-      return emit(fmt::format("{}({})", f, a[0]));
+    // The functions of one or two arguments, as C expressions of {0} (and {1}).
+    static const std::map<std::string, std::pair<std::size_t, std::string>> fixed = {
+        {"sin", {1, "sin({0})"}},     {"cos", {1, "cos({0})"}},     {"tan", {1, "tan({0})"}},
+        {"asin", {1, "asin({0})"}},   {"acos", {1, "acos({0})"}},   {"atan", {1, "atan({0})"}},
+        {"sinh", {1, "sinh({0})"}},   {"cosh", {1, "cosh({0})"}},   {"tanh", {1, "tanh({0})"}},
+        {"log10", {1, "log10({0})"}}, {"exp", {1, "exp({0})"}},     {"sqrt", {1, "sqrt({0})"}},
+        {"log", {1, "log({0})"}},     {"ln", {1, "log({0})"}},      {"log2", {1, "log({0}) / log(2.0)"}},
+        {"atan2", {2, "atan2({0}, {1})"}},
+        {"asinh", {1, "log({0} + sqrt({0} * {0} + 1.0))"}},
+        {"acosh", {1, "log({0} + sqrt({0} * {0} - 1.0))"}},
+        {"atanh", {1, "0.5 * log((1.0 + {0}) / (1.0 - {0}))"}},
+        {"abs", {1, "{0} >= 0.0 ? {0} : -{0}"}},
+        {"rint", {1, "floor({0} + 0.5)"}},
+        {"sign", {1, "{0} < 0.0 ? -1.0 : ({0} > 0.0 ? 1.0 : 0.0)"}},
     };
-    if (name == "sin" || name == "cos" || name == "tan" || name == "asin" || name == "acos" ||
-        name == "atan" || name == "sinh" || name == "cosh" || name == "tanh" || name == "log10" ||
-        name == "exp" || name == "sqrt") {
-      return one(name.c_str());
-    }
-    if (name == "log" || name == "ln") return one("log");
-    if (name == "atan2") {
-      arity(name, a, 2);
-      return emit(fmt::format("atan2({}, {})", a[0], a[1]));
-    }
-    if (name == "log2") {
-      arity(name, a, 1);
-      return emit(fmt::format("log({}) / log(2.0)", a[0]));
-    }
-    if (name == "asinh" || name == "acosh") {
-      arity(name, a, 1);
-      return emit(fmt::format("log({0} + sqrt({0} * {0} {1} 1.0))", a[0], name == "asinh" ? "+" : "-"));
-    }
-    if (name == "atanh") {
-      arity(name, a, 1);
-      return emit(fmt::format("0.5 * log((1.0 + {0}) / (1.0 - {0}))", a[0]));
-    }
-    if (name == "abs") {
-      arity(name, a, 1);
-      return emit(fmt::format("{0} >= 0.0 ? {0} : -{0}", a[0]));
-    }
-    if (name == "rint") {
-      arity(name, a, 1);
-      return emit(fmt::format("floor({} + 0.5)", a[0]));
-    }
-    if (name == "sign") {
-      arity(name, a, 1);
-      return emit(fmt::format("{0} < 0.0 ? -1.0 : ({0} > 0.0 ? 1.0 : 0.0)", a[0]));
+    if (const auto found = fixed.find(name); found != fixed.end()) {
+      require(a.size() == found->second.first, "{}: expr '{}': function '{}' with {} arguments has no C translation",
+              what_, text_, name, a.size());
+      return emit(a.size() == 1 ? fmt::format(fmt::runtime(found->second.second), a[0])
+                                : fmt::format(fmt::runtime(found->second.second), a[0], a[1]));
     }
     if (name == "sum" || name == "avg") {
       std::string sum = emit(fmt::format("0.0 + {}", a.at(0)));
@@ -116,10 +99,6 @@ class Writer {
   }
 
  private:
-  void arity(const std::string& name, const std::vector<std::string>& a, std::size_t n) const {
-    require(a.size() == n, "{}: expr '{}': function '{}' with {} arguments has no C translation", what_,
-            text_, name, a.size());
-  }
   std::string& body_;
   std::string_view what_;
   const std::string& text_;

@@ -64,11 +64,8 @@ class SetWriter {
     switch (region.kind()) {
       case Region::Kind::ball: {
         const Ball& b = region.ball();
-        body = fmt::format(
-            "  static const double c[{0}] = {1};\n  double sum = 0.0;\n  int i;\n"
-            "  for (i = 0; i < {0}; ++i) {{\n    const double d = x[i] - c[i];\n    sum += d * d;\n  }}\n"
-            "  return sum <= {2};\n",
-            n_, array(b.center()), lit(b.radius() * b.radius()));
+        body = fmt::format("  static const double c[{}] = {};\n  return {}(x, c) <= {};\n", n_, array(b.center()),
+                           squared_distance(), lit(b.radius() * b.radius()));
         break;
       }
       case Region::Kind::box:
@@ -138,11 +135,9 @@ class SetWriter {
       }
       case Region::Kind::ball: {
         const Ball& b = region.ball();
-        body = fmt::format(
-            "  static const double c[{0}] = {1};\n  double sum = 0.0, d;\n  int i;\n"
-            "  for (i = 0; i < {0}; ++i) {{\n    const double e = x[i] - c[i];\n    sum += e * e;\n  }}\n"
-            "  d = sqrt(sum) - {2};\n  return 0.0 < d ? d : 0.0;\n",
-            n_, array(b.center()), lit(b.radius()));
+        body = fmt::format("  static const double c[{}] = {};\n  const double d = sqrt({}(x, c)) - {};\n"
+                           "  return 0.0 < d ? d : 0.0;\n",
+                           n_, array(b.center()), squared_distance(), lit(b.radius()));
         break;
       }
       case Region::Kind::box:
@@ -180,10 +175,25 @@ class SetWriter {
     return f + "_distance";
   }
 
+ // ||x - c||^2 summed in order (the helper is written at its first use); returns its name.
+  std::string squared_distance() {
+    const std::string f = name_ + "_squared_distance";
+    if (!squared_distance_written_) {
+      s_ += fmt::format(
+          "static double {0}(const double x[{1}], const double c[{1}]) {{\n  double sum = 0.0;\n  int i;\n"
+          "  for (i = 0; i < {1}; ++i) {{\n    const double e = x[i] - c[i];\n    sum += e * e;\n  }}\n"
+          "  return sum;\n}}\n",
+          f, n_);
+      squared_distance_written_ = true;
+    }
+    return f;
+  }
+
  private:
   std::string& s_;
   std::string name_;
   int n_;
+  bool squared_distance_written_ = false;
 };
 
 // NAME_plant_step: one control period of the task's plant, as plant::Plant::step computes it.
@@ -379,12 +389,10 @@ int {0}_shield_step({0}_shield* s, const double x[{0}_STATE_DIM], double u[{0}_A
   if (needs_distance && task.target().has_center()) {
     // d(s) of a ball or a bounded box: the distance to its centre.
     distance = P + "_target_center_distance";
-    s += fmt::format(
-        "static double {0}(const double x[{1}]) {{\n  static const double c[{1}] = {2};\n"
-        "  double sum = 0.0;\n  int i;\n"
-        "  for (i = 0; i < {1}; ++i) {{\n    const double e = x[i] - c[i];\n    sum += e * e;\n  }}\n"
-        "  return sqrt(sum);\n}}\n",
-        distance, n, array(task.target().center()));
+    const std::string squared = sets.squared_distance();
+    s += fmt::format("static double {0}(const double x[{1}]) {{\n  static const double c[{1}] = {2};\n"
+                     "  return sqrt({3}(x, c));\n}}\n",
+                     distance, n, array(task.target().center()), squared);
   } else if (needs_distance) {
     distance = sets.distance(task.target(), "target");
   }
@@ -405,25 +413,7 @@ int {0}_shield_step({0}_shield* s, const double x[{0}_STATE_DIM], double u[{0}_A
       P, needs_distance ? distance + "(x0)" : "0.0",
       rmdp ? fmt::format("  {{\n    int k;\n    for (k = 0; k < {}_DEADLINE; ++k) m->history[k] = 0.0;\n  }}\n", P) : "",
       needs_distance ? "" : "  (void)x0;\n");
-  std::string rule;
-  const std::string R = lit(meta.reach_reward);
-  if (ds && (rmdp || compact)) {
-    const std::string before_reach =
-        rew == reward::RewardKind::ds
-            ? "r = m->previous_distance - d;"
-            : fmt::format("r = t < T ? {} - d : {} - m->balance;", lit(task.target().reach_threshold()),
-                          lit(meta.fail_reward));
-    rule = fmt::format(
-        "  if (first_reach) {{\n    r = t < T ? {0} : {0} - m->balance;\n    if (t == T) m->balance = 0.0;\n"
-        "  }} else if (!reached_before) {{\n    {1}\n    m->balance += r;\n"
-        "  }} else {{\n    /* equal instalments pay the balance back by the deadline */\n"
-        "    r = -m->balance / (double)(T - t + 1);\n    m->balance += r;\n  }}\n",
-        R, before_reach);
-  } else if (rmdp && rew == reward::RewardKind::pbrs) {
-    rule = fmt::format("  r = t == T && in_target ? {} : m->previous_distance - d;\n", R);
-  } else if (rmdp && rew == reward::RewardKind::episodic) {
-    rule = fmt::format("  r = t == T && in_target ? {} : 0.0;\n", R);
-  }
+  const std::string rule = controller::c_reward_rule(meta, task.target().reach_threshold(), "m");
   s += fmt::format(
       "/* The transition to x at step t + 1 (collisions and failures end dsrl's episode; the shield never\n"
       " * continues from them). */\n"

@@ -54,6 +54,15 @@ CExport to_c(const Network& network, std::string_view name);
 /// (distance, stl, native): the message says what the embedded loop would have to supply.
 CExport to_c(const ExportedPolicy& policy, const task::Task& task, std::string_view name);
 
+/// The C statements of dsrl's reward r_t for the transition to a state at step t where the
+/// policy's observation reads it: the balance of ds and ds-pac (rmdp, rmdp-compact) and the history
+/// of pbrs and episodic (rmdp); empty otherwise. They use `EPISODE->balance` and
+/// `EPISODE->previous_distance` of the episode struct `episode` points to, and the locals t, T, d
+/// (d(s) of the new state), in_target, first_reach, reached_before and r, which they set.
+/// reach_threshold is the target's (ds-pac's mu). @throws InvalidArgument for an unknown
+/// observation or reward name in the metadata.
+std::string c_reward_rule(const PolicyMetadata& metadata, double reach_threshold, std::string_view episode);
+
 /// The same code with the source's #include naming `header_file` instead of NAME.h, for files
 /// named apart from their C prefix. @throws InvalidArgument if header_file is empty or holds '"'.
 CExport with_header_file(CExport code, std::string_view header_file);
