@@ -491,6 +491,14 @@ TEST(CShield, CompilesForEveryObservationAndRewardItTakes) {
           ASSERT_EQ(run(compiler + " -c '" + dir.file("sh.c") + "' -o '" + dir.file("sh.o") + "'", log), 0)
               << read_text(log);
           ++compiled;
+          // Nothing allocates: the only calls out are libm's.
+          ASSERT_EQ(run("nm -u '" + dir.file("sh.o") + "'", dir.file("nm.txt")), 0);
+          std::istringstream symbols(read_text(dir.file("nm.txt")));
+          for (std::string kind, symbol; symbols >> kind >> symbol;) {
+            EXPECT_TRUE(symbol == "tanhf" || symbol == "expf" || symbol == "cosf" || symbol == "sinf" ||
+                        symbol == "sqrt" || symbol == "sin" || symbol == "cos" || symbol == "fmod")
+                << symbol;
+          }
         }
       }
     }

@@ -1,0 +1,125 @@
+// dsrl export --format c --shield through the binary: the files compile with gcc -std=c99 -Wall
+// -Wextra -Werror, and the C shield takes, step by step, the actions dsrl's closed loop takes.
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include <fmt/format.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <fstream>
+#include <sstream>
+
+#include "cli/cli_harness.h"
+
+namespace dsrl::testing {
+namespace {
+
+// Per input line "x0": reset with NULL, then T steps of the model; prints reset's result, then
+// per step the code and the action.
+const char* kHarness = R"C(
+#include <stdio.h>
+#include "ctrl.h"
+static ctrl_shield s;
+int main(void) {
+  double x[ctrl_STATE_DIM], u[ctrl_ACT_DIM], x_next[ctrl_STATE_DIM];
+  int i, t;
+  for (;;) {
+    for (i = 0; i < ctrl_STATE_DIM; ++i) if (scanf("%lf", &x[i]) != 1) return 0;
+    printf("%d\n", ctrl_shield_reset(&s, x, NULL));
+    for (t = 0; t < ctrl_DEADLINE; ++t) {
+      printf("%d ", ctrl_shield_step(&s, x, u));
+      for (i = 0; i < ctrl_ACT_DIM; ++i) printf("%.17g ", u[i]);
+      printf("\n");
+      if (!ctrl_plant_step(x, u, x_next)) break;
+      for (i = 0; i < ctrl_STATE_DIM; ++i) x[i] = x_next[i];
+    }
+  }
+}
+)C";
+
+int shell(const std::string& command, const std::string& log) {
+  const int status = std::system((command + " > '" + log + "' 2>&1").c_str());
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+std::vector<double> numbers(const std::string& text) {
+  std::istringstream in(text);
+  std::vector<double> values;
+  for (std::string token; in >> token;) values.push_back(std::strtod(token.c_str(), nullptr));
+  return values;
+}
+
+TEST(ShieldCCli, ExportCompilesAndTakesTheClosedLoopsActions) {
+  const std::string dir = make_temp_dir();
+  const CommandResult train = run_dsrl(
+      "train --task dcmotor --deadline 15 --reward ds --obs rmdp-compact --hidden 16,16 --steps 1500 "
+      "--learning-starts 100 --eval-every 1500 --eval-points 5 --batch 32 --seed 4 --out " + dir + "/run --json");
+  ASSERT_EQ(train.exit_code, 0) << train.err;
+  const CommandResult ex = run_dsrl("export --run " + dir + "/run --format c --shield --out " + dir +
+                                    "/ctrl.c --no-verifier-files --json");
+  ASSERT_EQ(ex.exit_code, 0) << ex.err;
+  EXPECT_EQ(nlohmann::json::parse(ex.out).at("files"), (nlohmann::json{dir + "/ctrl.c", dir + "/ctrl.h"}));
+  std::ofstream(dir + "/harness.c") << kHarness;
+  const std::string log = dir + "/cc.log";
+  ASSERT_EQ(shell("gcc -std=c99 -O2 -Wall -Wextra -Werror -I'" + dir + "' '" + dir + "/harness.c' '" + dir +
+                      "/ctrl.c' -lm -o '" + dir + "/harness'",
+                  log),
+            0)
+      << read_file(log);
+
+  // States across the DC motor's initial box: the run reaches from some and not from others.
+  const std::vector<std::vector<double>> states = {
+      {0.1, 0, 0}, {1.0, 0.5, -5}, {2.5, -0.5, 8}, {0.5, 1, 3}, {3.0, 0, 0}, {1.57, 0, 0}, {2.0, 0.2, -9}};
+  std::string input;
+  for (const auto& x : states) input += fmt::format("{:.17g} {:.17g} {:.17g}\n", x[0], x[1], x[2]);
+  std::ofstream(dir + "/input.txt") << input;
+  ASSERT_EQ(shell("'" + dir + "/harness' < '" + dir + "/input.txt'", dir + "/output.txt"), 0);
+  const std::vector<double> c = numbers(read_file(dir + "/output.txt"));
+
+  const int T = 15;
+  std::size_t k = 0;
+  int guaranteed = 0;
+  for (const auto& x : states) {
+    SCOPED_TRACE(fmt::format("x0 = {}, {}, {}", x[0], x[1], x[2]));
+    ASSERT_LT(k, c.size());
+    const bool guarantee = c[k++] != 0.0;
+    guaranteed += guarantee;
+    // Without a given plan the first fallback is the controller's own rollout: with it every step
+    // is the controller's (accepted), without it every step passes through, so the actions are
+    // those of dsrl's unshielded closed loop either way.
+    const CommandResult sim = run_dsrl(fmt::format("simulate --run {}/run --x0 {:.17g},{:.17g},{:.17g} --clip on --json",
+                                                   dir, x[0], x[1], x[2]));
+    ASSERT_EQ(sim.exit_code, 0) << sim.err;
+    const auto actions = nlohmann::json::parse(sim.out).at("actions");
+    for (int t = 0; t < T; ++t) {
+      ASSERT_LT(k + 1, c.size() + 1);
+      const int code = static_cast<int>(c[k++]);
+      const double u = c[k++];
+      EXPECT_EQ(code, guarantee ? 0 : 2) << "step " << t;
+      // simulate stops at the episode's end (a collision ends an rmdp-compact episode).
+      if (static_cast<std::size_t>(t) < actions.size()) {
+        const double expected = actions[static_cast<std::size_t>(t)][0].get<double>();
+        // The C network is float, dsrl's double: the actions agree to float precision.
+        EXPECT_NEAR(u, expected, 1e-4 * (1.0 + std::abs(expected))) << "step " << t;
+      }
+    }
+  }
+  EXPECT_EQ(k, c.size());
+  RecordProperty("guaranteed_states", guaranteed);
+}
+
+TEST(ShieldCCli, ShieldWithAnotherFormatIsOneLine) {
+  const std::string dir = make_temp_dir();
+  ASSERT_EQ(run_dsrl("train --task dcmotor --deadline 15 --reward ds --obs plain --hidden 8 --steps 200 "
+                     "--learning-starts 50 --eval-every 200 --eval-points 2 --batch 16 --out " + dir + "/run --json")
+                .exit_code,
+            0);
+  const CommandResult r = run_dsrl("export --run " + dir + "/run --format onnx --shield --out " + dir + "/p.onnx");
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_EQ(r.err, "dsrl: error: export: --shield writes C code; it goes with --format c, not onnx\n");
+}
+
+}  // namespace
+}  // namespace dsrl::testing
