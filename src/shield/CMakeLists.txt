@@ -1,2 +1,3 @@
-file(GLOB SHIELD_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
-dsrl_module(shield SOURCES ${SHIELD_SOURCES} DEPS dsrl_eval dsrl_controller)
+# The deadline-safe shield: run-time assurance around any controller, its closed loop and its
+# evaluation under a model mismatch.
+dsrl_module(shield SOURCES shield.cpp closed_loop.cpp disturbance.cpp c_export.cpp DEPS dsrl_eval dsrl_controller)
