@@ -14,11 +14,13 @@
 
 #include "controller/support.h"
 #include "dsrl/controller/formats.h"
+#include "dsrl/controller/network_policy.h"
 #include "dsrl/core/error.h"
 #include "dsrl/controller/policy.h"
 #include "dsrl/eval/witness.h"
 #include "dsrl/plant/expression_c.h"
 #include "dsrl/plant/plant.h"
+#include "dsrl/shield/closed_loop.h"
 #include "dsrl/task/registry.h"
 #include "dsrl/task/toml.h"
 
@@ -457,6 +459,97 @@ TEST(CShield, RandomControllerIsDeadlineSafeFromEveryWitnessState) {
   // A random controller needs the shield, and is let through where it is safe.
   EXPECT_GT(interventions, 0);
   EXPECT_GT(accepted, 0);
+}
+
+// The C shield against the library's (shield/shield.h) with its searches off, from the same
+// initial plans (a witness, or none: the controller's own rollout), on the same network: the same
+// decisions step by step, and the same actions to the float precision of the C network.
+void check_same_as_library(const std::string& task_name, int deadline, env::ObservationKind observation,
+                           reward::RewardKind reward, std::uint64_t seed, int states, int* interventions,
+                           int* accepted, int* passed) {
+  SCOPED_TRACE(task_name);
+  const task::Task task = task::load_task(task_name);
+  env::EnvConfig config;
+  config.observation = observation;
+  config.reward = reward;
+  if (deadline > 0) config.deadline = deadline;
+  const env::Env env(task, config);
+  deadline = env.deadline();
+  const nn::Mlp<float> actor =
+      controller::testing::random_actor(env.observation_dim(), env.action_dim(), {16}, seed);
+  const controller::ExportedPolicy policy = controller::export_sac_policy(actor, env);
+  const std::unique_ptr<env::Policy> library_controller =
+      controller::network_policy(std::make_shared<const controller::Network>(policy.network), env, "test")();
+  TempDir dir;
+  write_c(to_c_shield(policy, task, "sh"), dir.path().string());
+  write_text(dir.file("shield.c"), kShieldHarness);
+  const std::string program = compile(dir, dir.file("shield.c") + "' '" + dir.file("sh.c"), "shield");
+
+  ShieldConfig library;
+  library.search = false;
+  Rng rng(seed);
+  std::vector<Vector> x0s;
+  std::vector<std::vector<Vector>> plans;
+  for (int e = 0; e < states; ++e) {
+    Vector x0(task.state_dim());
+    task.initial().sample(rng, x0);
+    eval::WitnessQuery query;
+    query.state = x0;
+    query.steps_left = deadline;
+    const eval::PointResult witness = eval::search_witness(task, query, rng);
+    // Each state twice: with the witness as the first plan, and with none.
+    if (witness.status == eval::PointStatus::witness) {
+      x0s.push_back(x0);
+      plans.push_back(witness.actions);
+    }
+    x0s.push_back(x0);
+    plans.emplace_back();
+  }
+  const std::vector<ShieldEpisode> c = run_shield(dir, program, task, deadline, x0s, plans);
+  ASSERT_EQ(c.size(), x0s.size());
+  for (std::size_t e = 0; e < x0s.size(); ++e) {
+    SCOPED_TRACE(fmt::format("x0 = {} with {}", fmt::join(x0s[e], ", "), plans[e].empty() ? "no plan" : "a witness"));
+    const ShieldedEpisode lib =
+        plans[e].empty() ? run_shielded(env, *library_controller, x0s[e], library, rng)
+                         : run_shielded(env, *library_controller, x0s[e], library, rng, std::span<const Vector>(plans[e]));
+    EXPECT_EQ(c[e].guarantee, lib.source != PlanSource::none);
+    // The library's episode ends at a collision or failure (only without a guarantee); the C loop
+    // goes on to the deadline.
+    ASSERT_LE(lib.checks.size(), c[e].codes.size());
+    for (std::size_t t = 0; t < lib.checks.size(); ++t) {
+      const Check check = lib.checks[t];
+      const int expected = check == Check::rejected ? 1 : check == Check::pass ? 2 : 0;
+      ASSERT_NE(check, Check::search);
+      ASSERT_EQ(c[e].codes[t], expected) << "step " << t << ": the library's check was " << to_string(check);
+      const Vector& u = lib.trajectory.actions[t];
+      for (Eigen::Index i = 0; i < u.size(); ++i) {
+        ASSERT_NEAR(c[e].actions[t][i], u[i], 1e-4 * (1.0 + std::abs(u[i]))) << "step " << t;
+      }
+      *interventions += expected == 1;
+      *accepted += expected == 0;
+      *passed += expected == 2;
+    }
+  }
+}
+
+TEST(CShield, TakesTheLibrarysDecisionsWithTheSearchOff) {
+  int interventions = 0, accepted = 0, passed = 0;
+  check_same_as_library("dcmotor", 15, env::ObservationKind::rmdp_compact, reward::RewardKind::ds, 3, 10,
+                        &interventions, &accepted, &passed);
+  check_same_as_library("attitude", 15, env::ObservationKind::plain, reward::RewardKind::ds, 4, 3, &interventions,
+                        &accepted, &passed);
+  check_same_as_library(example("double-integrator.toml"), 0, env::ObservationKind::time, reward::RewardKind::pbrs, 5,
+                        6, &interventions, &accepted, &passed);
+  check_same_as_library(example("unicycle.toml"), 0, env::ObservationKind::rmdp, reward::RewardKind::ds_pac, 6, 3,
+                        &interventions, &accepted, &passed);
+  check_same_as_library(example("pendulum-swing.toml"), 0, env::ObservationKind::rmdp_compact, reward::RewardKind::ds,
+                        7, 3, &interventions, &accepted, &passed);
+  ::testing::Test::RecordProperty("interventions", interventions);
+  ::testing::Test::RecordProperty("accepted", accepted);
+  ::testing::Test::RecordProperty("passed", passed);
+  EXPECT_GT(interventions, 0);
+  EXPECT_GT(accepted, 0);
+  EXPECT_GT(passed, 0);
 }
 
 TEST(CShield, CompilesForEveryObservationAndRewardItTakes) {
