@@ -1,5 +1,7 @@
 // dsrl export --format c --shield through the binary: the files compile with gcc -std=c99 -Wall
-// -Wextra -Werror, and the C shield takes, step by step, the actions dsrl's closed loop takes.
+// -Wextra -Werror, and the C shield takes, step by step, the actions `dsrl simulate --shield
+// --shield-search off` takes (tests/shield/c_export_test.cpp compares them from witness plans,
+// where the shield intervenes, through the library).
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
@@ -86,20 +88,25 @@ TEST(ShieldCCli, ExportCompilesAndTakesTheClosedLoopsActions) {
     ASSERT_LT(k, c.size());
     const bool guarantee = c[k++] != 0.0;
     guaranteed += guarantee;
-    // Without a given plan the first fallback is the controller's own rollout: with it every step
-    // is the controller's (accepted), without it every step passes through, so the actions are
-    // those of dsrl's unshielded closed loop either way.
-    const CommandResult sim = run_dsrl(fmt::format("simulate --run {}/run --x0 {:.17g},{:.17g},{:.17g} --clip on --json",
-                                                   dir, x[0], x[1], x[2]));
+    // Without a given plan the first fallback is the controller's own rollout: dsrl's shield with
+    // its search off decides the same way (every step the controller's, or passed through).
+    const CommandResult sim =
+        run_dsrl(fmt::format("simulate --run {}/run --x0 {:.17g},{:.17g},{:.17g} --clip on --shield --shield-search off "
+                             "--json",
+                             dir, x[0], x[1], x[2]));
     ASSERT_EQ(sim.exit_code, 0) << sim.err;
-    const auto actions = nlohmann::json::parse(sim.out).at("actions");
+    const auto j = nlohmann::json::parse(sim.out);
+    const auto& actions = j.at("actions");
+    const auto& checks = j.at("shield").at("checks");
+    EXPECT_EQ(j.at("shield").at("guaranteed").get<bool>(), guarantee);
     for (int t = 0; t < T; ++t) {
-      ASSERT_LT(k + 1, c.size() + 1);
+      ASSERT_LT(k + 1, c.size());
       const int code = static_cast<int>(c[k++]);
       const double u = c[k++];
       EXPECT_EQ(code, guarantee ? 0 : 2) << "step " << t;
       // simulate stops at the episode's end (a collision ends an rmdp-compact episode).
       if (static_cast<std::size_t>(t) < actions.size()) {
+        EXPECT_EQ(checks[static_cast<std::size_t>(t)].get<std::string>(), guarantee ? "controller" : "pass");
         const double expected = actions[static_cast<std::size_t>(t)][0].get<double>();
         // The C network is float, dsrl's double: the actions agree to float precision.
         EXPECT_NEAR(u, expected, 1e-4 * (1.0 + std::abs(expected))) << "step " << t;
