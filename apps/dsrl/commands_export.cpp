@@ -17,6 +17,7 @@ struct ExportCliOptions {
   int batch = 1;
   bool no_verifier = false;
   bool shield = false;
+  double margin = 0.0;
   bool json = false;
 };
 
@@ -48,6 +49,10 @@ void add_export(CLI::App& app) {
   cmd->add_flag("--shield", o->shield,
                 "c: also write the deadline-safe shield (the plant's step, the set tests, the "
                 "observation, the rollout-and-fallback check) in FILE.c/FILE.h (docs/SHIELD_C.md)");
+  cmd->add_option("--margin", o->margin,
+                  "With --shield: the shield judges with the target shrunk, the unsafe sets grown and the "
+                  "state limit shrunk by this distance (as simulate --shield --margin)")
+      ->capture_default_str();
   cmd->add_flag("--json", o->json, "Print {\"files\", \"notes\", \"inputs\", \"observation\", \"flops\"}");
   cmd->callback([o] {
     run::ExportOptions options;
@@ -57,6 +62,7 @@ void add_export(CLI::App& app) {
     options.name = o->name;
     options.verifier_files = !o->no_verifier;
     options.shield = o->shield;
+    options.shield_margin = o->margin;
     const run::ExportResult r = run::export_run(o->run, options);
     std::vector<std::string> inputs;
     for (const controller::InputSlot& slot : r.metadata.inputs) inputs.push_back(controller::input_name(slot));

@@ -51,6 +51,7 @@ ExportResult export_run(const std::string& dir, const ExportOptions& options) {
   require(options.batch >= 0, "export: batch must be >= 0 (got {})", options.batch);
   require(!options.shield || options.format == ExportFormat::c,
           "export: --shield writes C code; it goes with --format c, not {}", to_string(options.format));
+  require(options.shield || options.shield_margin == 0.0, "export: --margin is the C shield's; it goes with --shield");
   LoadedRun run = open_run(dir);
   require(run.policy.sac != nullptr,
           "run '{}' was trained by {}, whose policy is greedy on a value estimate over discrete "
@@ -87,6 +88,7 @@ ExportResult export_run(const std::string& dir, const ExportOptions& options) {
       header.replace_extension(".h");
       shield::CShieldOptions shield_options;
       shield_options.clip_actions = run.env.config().clip_actions;
+      shield_options.margin = options.shield_margin;
       const controller::CExport code = controller::with_header_file(
           options.shield ? shield::to_c_shield(policy, run.env.task(), name, shield_options)
                          : controller::to_c(policy, run.env.task(), name),

@@ -283,6 +283,8 @@ controller::CExport to_c_shield(const controller::ExportedPolicy& policy, const 
           "C shield export: the policy was made for task '{}' with {} states, not '{}' with {}", meta.task,
           meta.state_dim(), task.name(), task.state_dim());
   require(!task.actions().is_discrete(), "C shield export: task '{}' has discrete actions", task.name());
+  require(std::isfinite(options.margin) && options.margin >= 0.0,
+          "C shield export: the margin must be >= 0 and finite (got {})", options.margin);
   const std::string P(name_view);
   const env::ObservationKind kind = env::parse_observation_kind(meta.observation);
   const reward::RewardKind rew = reward::parse_reward_kind(meta.reward);
@@ -348,7 +350,8 @@ typedef struct {{
   double x[{0}_STATE_DIM];  /* the state at step t */
   int t;
   int started;
-  int guarantee;            /* 1: plan[t..T-1] is deadline-safe from (x, t, memory.reached) */
+  int guarantee;            /* 1: plan[t..T-1] is deadline-safe from (x, t, reached) */
+  int reached;              /* 1 once some x_k, 1 <= k <= t, was in the target as the shield judges it */
   {0}_memory memory;
   double plan[{0}_DEADLINE][{0}_ACT_DIM];    /* the fallback: plan[k] is the action at step k */
   double scratch[{0}_DEADLINE][{0}_ACT_DIM]; /* the controller's rollout being checked */
@@ -404,6 +407,29 @@ int {0}_shield_step({0}_shield* s, const double x[{0}_STATE_DIM], double u[{0}_A
       "int {0}_within_limits(const double x[{0}_STATE_DIM]) {{\n  return {0}_finite(x){3};\n}}\n",
       P, target, unsafe.empty() ? "  (void)x;\n  return 0;\n" : fmt::format("  return {};\n", fmt::join(unsafe, " || ")),
       limit.empty() ? "" : fmt::format(" && {}(x)", limit));
+
+  // The shield judges with the conservative task (the target shrunk, the unsafe sets grown, the
+  // limit shrunk by the margin), on top of the environment's own failures and collisions.
+  std::string judged_target = P + "_in_target", judged_admissible = "1";
+  if (options.margin > 0.0) {
+    const task::Task judge = conservative_task(task, options.margin);
+    judged_target = sets.contains(judge.target(), "judged_target");
+    std::vector<std::string> tests;
+    if (judge.state_limit()) tests.push_back(sets.contains(Region(*judge.state_limit()), "judged_limit") + "(x)");
+    for (std::size_t k = 0; k < judge.unsafe().size(); ++k) {
+      tests.push_back("!" + sets.contains(judge.unsafe()[k], fmt::format("judged_unsafe{}", k)) + "(x)");
+    }
+    if (!tests.empty()) judged_admissible = fmt::format("{}", fmt::join(tests, " && "));
+  }
+  s += fmt::format(
+      "\n/* The shield's judgement{1}. */\n"
+      "static int {0}_judged_target(const double x[{0}_STATE_DIM]) {{ return {2}(x); }}\n"
+      "static int {0}_judged_admissible(const double x[{0}_STATE_DIM]) {{\n  (void)x;\n  return {3};\n}}\n",
+      P,
+      options.margin > 0.0 ? fmt::format(" with a margin of {}: the target shrunk, the unsafe sets grown and the "
+                                         "limit shrunk by it", lit(options.margin))
+                           : ": the task's own sets",
+      judged_target, judged_admissible);
 
   // The observation's memory: env::Env's reward rule where the observation reads it.
   s += "\n/* ---- The controller's observation ---- */\n\n";
@@ -466,8 +492,8 @@ int {0}_shield_step({0}_shield* s, const double x[{0}_STATE_DIM], double u[{0}_A
       R"(/* One step of the model from x under u (clipped): 0 on a failure or a collision. */
 static int {0}_model_step(const double x[{0}_STATE_DIM], const double u[{0}_ACT_DIM], double x_next[{0}_STATE_DIM]) {{
   if (!{0}_plant_step(x, u, x_next)) return 0;
-  if (!{0}_within_limits(x_next)) return 0;
-  return !{0}_in_unsafe(x_next);
+  if (!{0}_within_limits(x_next) || {0}_in_unsafe(x_next)) return 0;
+  return {0}_judged_admissible(x_next);
 }}
 
 static void {0}_copy(double* to, const double* from, int count) {{
@@ -475,9 +501,9 @@ static void {0}_copy(double* to, const double* from, int count) {{
   for (i = 0; i < count; ++i) to[i] = from[i];
 }}
 
-/* 1 if the controller acting from (x, m) for `steps` steps is deadline-safe; its actions go to
- * `actions`. */
-static int {0}_rollout(const double x0[{0}_STATE_DIM], const {0}_memory* m0, int steps,
+/* 1 if the controller acting from (x, m) for `steps` steps is deadline-safe (`reached`: the
+ * target was reached before, as the shield judges it); its actions go to `actions`. */
+static int {0}_rollout(const double x0[{0}_STATE_DIM], const {0}_memory* m0, int reached, int steps,
                        double (*actions)[{0}_ACT_DIM]) {{
   double x[{0}_STATE_DIM], x_next[{0}_STATE_DIM];
   {0}_memory m = *m0;
@@ -487,9 +513,10 @@ static int {0}_rollout(const double x0[{0}_STATE_DIM], const {0}_memory* m0, int
     {0}_control(&m, x, actions[k]);
     if (!{0}_model_step(x, actions[k], x_next)) return 0;
     {0}_memory_advance(&m, x_next);
+    if ({0}_judged_target(x_next)) reached = 1;
     {0}_copy(x, x_next, {0}_STATE_DIM);
   }}
-  return m.reached;
+  return reached;
 }}
 
 /* 1 if the actions `plan` applied from x for `steps` steps are deadline-safe. */
@@ -501,7 +528,7 @@ static int {0}_follow(const double x0[{0}_STATE_DIM], int reached, const double*
     {0}_copy(u, plan + k * {0}_ACT_DIM, {0}_ACT_DIM);
     {0}_clip(u);
     if (!{0}_model_step(x, u, x_next)) return 0;
-    if ({0}_in_target(x_next)) reached = 1;
+    if ({0}_judged_target(x_next)) reached = 1;
     {0}_copy(x, x_next, {0}_STATE_DIM);
   }}
   return reached;
@@ -512,11 +539,12 @@ int {0}_shield_reset({0}_shield* s, const double x0[{0}_STATE_DIM], const double
   s->t = 0;
   s->started = 1;
   s->guarantee = 0;
+  s->reached = 0;
   {0}_memory_reset(&s->memory, x0);
   if (plan != NULL && {0}_follow(x0, 0, plan, {0}_DEADLINE)) {{
     {0}_copy(&s->plan[0][0], plan, {0}_DEADLINE * {0}_ACT_DIM);
     s->guarantee = 1;
-  }} else if ({0}_rollout(x0, &s->memory, {0}_DEADLINE, s->scratch)) {{
+  }} else if ({0}_rollout(x0, &s->memory, 0, {0}_DEADLINE, s->scratch)) {{
     {0}_copy(&s->plan[0][0], &s->scratch[0][0], {0}_DEADLINE * {0}_ACT_DIM);
     s->guarantee = 1;
   }}
@@ -527,7 +555,10 @@ int {0}_shield_step({0}_shield* s, const double x[{0}_STATE_DIM], double u[{0}_A
   double a[{0}_ACT_DIM], x_next[{0}_STATE_DIM];
   int left, accept = 0;
   if (!s->started || s->t >= {0}_DEADLINE) return {0}_SHIELD_ERROR;
-  if (s->t > 0) {0}_memory_advance(&s->memory, x);
+  if (s->t > 0) {{
+    {0}_memory_advance(&s->memory, x);
+    if ({0}_judged_target(x)) s->reached = 1;
+  }}
   {0}_copy(s->x, x, {0}_STATE_DIM);
   left = {0}_DEADLINE - s->t;
   {0}_control(&s->memory, s->x, a);
@@ -538,14 +569,15 @@ int {0}_shield_step({0}_shield* s, const double x[{0}_STATE_DIM], double u[{0}_A
   }}
   if ({0}_model_step(s->x, a, x_next)) {{
     {0}_memory m = s->memory;
+    const int reached = s->reached || {0}_judged_target(x_next);
     {0}_memory_advance(&m, x_next);
     if (left == 1) {{
-      accept = m.reached;
-    }} else if ({0}_rollout(x_next, &m, left - 1, s->scratch)) {{
+      accept = reached;
+    }} else if ({0}_rollout(x_next, &m, reached, left - 1, s->scratch)) {{
       {0}_copy(&s->plan[s->t + 1][0], &s->scratch[0][0], (left - 1) * {0}_ACT_DIM);
       accept = 1;
     }} else {{
-      accept = {0}_follow(x_next, m.reached, &s->plan[s->t + 1][0], left - 1);
+      accept = {0}_follow(x_next, reached, &s->plan[s->t + 1][0], left - 1);
     }}
   }}
   if (accept) {{

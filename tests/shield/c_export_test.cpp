@@ -466,7 +466,7 @@ TEST(CShield, RandomControllerIsDeadlineSafeFromEveryWitnessState) {
 // decisions step by step, and the same actions to the float precision of the C network.
 void check_same_as_library(const std::string& task_name, int deadline, env::ObservationKind observation,
                            reward::RewardKind reward, std::uint64_t seed, int states, int* interventions,
-                           int* accepted, int* passed) {
+                           int* accepted, int* passed, double margin = 0.0) {
   SCOPED_TRACE(task_name);
   const task::Task task = task::load_task(task_name);
   env::EnvConfig config;
@@ -481,12 +481,16 @@ void check_same_as_library(const std::string& task_name, int deadline, env::Obse
   const std::unique_ptr<env::Policy> library_controller =
       controller::network_policy(std::make_shared<const controller::Network>(policy.network), env, "test")();
   TempDir dir;
-  write_c(to_c_shield(policy, task, "sh"), dir.path().string());
+  CShieldOptions options;
+  options.margin = margin;
+  write_c(to_c_shield(policy, task, "sh", options), dir.path().string());
   write_text(dir.file("shield.c"), kShieldHarness);
   const std::string program = compile(dir, dir.file("shield.c") + "' '" + dir.file("sh.c"), "shield");
 
   ShieldConfig library;
   library.search = false;
+  library.margin = margin;
+  const task::Task judge = conservative_task(task, margin);
   Rng rng(seed);
   std::vector<Vector> x0s;
   std::vector<std::vector<Vector>> plans;
@@ -496,7 +500,7 @@ void check_same_as_library(const std::string& task_name, int deadline, env::Obse
     eval::WitnessQuery query;
     query.state = x0;
     query.steps_left = deadline;
-    const eval::PointResult witness = eval::search_witness(task, query, rng);
+    const eval::PointResult witness = eval::search_witness(judge, query, rng);
     // Each state twice: with the witness as the first plan, and with none.
     if (witness.status == eval::PointStatus::witness) {
       x0s.push_back(x0);
@@ -544,6 +548,11 @@ TEST(CShield, TakesTheLibrarysDecisionsWithTheSearchOff) {
                         &interventions, &accepted, &passed);
   check_same_as_library(example("pendulum-swing.toml"), 0, env::ObservationKind::rmdp_compact, reward::RewardKind::ds,
                         7, 3, &interventions, &accepted, &passed);
+  // With a margin both judge with the conservative task (the witnesses are searched on it).
+  check_same_as_library("dcmotor", 15, env::ObservationKind::rmdp_compact, reward::RewardKind::ds, 8, 8,
+                        &interventions, &accepted, &passed, 0.05);
+  check_same_as_library(example("two-mass-spring.toml"), 0, env::ObservationKind::time, reward::RewardKind::ds, 9, 4,
+                        &interventions, &accepted, &passed, 0.02);
   ::testing::Test::RecordProperty("interventions", interventions);
   ::testing::Test::RecordProperty("accepted", accepted);
   ::testing::Test::RecordProperty("passed", passed);

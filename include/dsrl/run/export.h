@@ -44,6 +44,8 @@ struct ExportOptions {
   /// c: write the deadline-safe shield with the network (shield::to_c_shield): the plant's step,
   /// the set tests, the observation and the shield's step rule, in the same NAME.c and NAME.h.
   bool shield = false;
+  /// With shield: the shield judges with the sets moved by this margin (shield::CShieldOptions).
+  double shield_margin = 0.0;
 };
 
 struct ExportResult {

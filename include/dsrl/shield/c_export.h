@@ -16,6 +16,7 @@
 
 #include "dsrl/controller/formats.h"
 #include "dsrl/controller/policy.h"
+#include "dsrl/shield/shield.h"
 #include "dsrl/task/task.h"
 
 namespace dsrl::shield {
@@ -24,6 +25,9 @@ struct CShieldOptions {
   /// Continuous actions are clipped to the task's box before they reach the plant, as the
   /// environment does with EnvConfig::clip_actions (the controller's and the plan's actions alike).
   bool clip_actions = true;
+  /// The shield judges with conservative_task(task, margin) (shield.h), as ShieldConfig::margin:
+  /// the target shrunk, the unsafe sets grown and the state limit shrunk by it. 0: the task's sets.
+  double margin = 0.0;
 };
 
 /// NAME.h and NAME.c: NAME_act (the network, as controller::to_c writes it) and
@@ -33,8 +37,8 @@ struct CShieldOptions {
 /// @throws InvalidArgument, one line naming why, if the prefix is not a C identifier; the policy
 /// was made for another task; the plant has no C form here (discrete actions, the chain MDP, an
 /// ODE plant other than the attitude task and expression ODEs); an expression uses what has no C
-/// translation; or the observation needs a reward history that is not ported (rmdp with the
-/// distance, stl or native reward).
+/// translation; the observation needs a reward history that is not ported (rmdp with the
+/// distance, stl or native reward); or conservative_task refuses the margin.
 controller::CExport to_c_shield(const controller::ExportedPolicy& policy, const task::Task& task,
                                 std::string_view name, const CShieldOptions& options = {});
 
