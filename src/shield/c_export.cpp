@@ -326,7 +326,7 @@ controller::CExport to_c_shield(const controller::ExportedPolicy& policy, const 
  * (docs/SHIELD_C.md). The model is the task's plant under dsrl's semantics: actions {4}, the
  * plant stepped for one period, a state not finite or outside the limits is a failure, a state in
  * an unsafe set a collision, and the target must be reached at some step 1..T. Double for the
- * model, float for the network. Nothing is allocated; the shield struct holds every buffer. */
+ * model, float for the network. Nothing is allocated; the shield struct holds every buffer.{9} */
 #define {0}_STATE_DIM {5}
 #define {0}_DEADLINE {6}
 #define {0}_DT {7}
@@ -375,7 +375,11 @@ int {0}_shield_step({0}_shield* s, const double x[{0}_STATE_DIM], double u[{0}_A
 )",
       P, task.name(), meta.observation, meta.reward, options.clip_actions ? "clipped to the box" : "applied as given",
       n, T, lit(task.dt()),
-      rmdp ? fmt::format("  double history[{}_DEADLINE]; /* rewards paid before the first reach */\n", P) : "");
+      rmdp ? fmt::format("  double history[{}_DEADLINE]; /* rewards paid before the first reach */\n", P) : "",
+      options.margin > 0.0 ? fmt::format("\n * The shield judges with a margin of {}: the target shrunk, the unsafe sets grown\n"
+                                         " * and the state limit shrunk by it.",
+                                         lit(options.margin))
+                           : "");
   code.header = header + header_end;
 
   std::string& s = code.source;

@@ -126,6 +126,13 @@ TEST(ShieldCCli, ShieldWithAnotherFormatIsOneLine) {
   const CommandResult r = run_dsrl("export --run " + dir + "/run --format onnx --shield --out " + dir + "/p.onnx");
   EXPECT_NE(r.exit_code, 0);
   EXPECT_EQ(r.err, "dsrl: error: export: --shield writes C code; it goes with --format c, not onnx\n");
+  const CommandResult margin = run_dsrl("export --run " + dir + "/run --format c --margin 0.1 --out " + dir + "/p.c");
+  EXPECT_NE(margin.exit_code, 0);
+  EXPECT_EQ(margin.err, "dsrl: error: export: --margin is the C shield's; it goes with --shield\n");
+  const CommandResult negative =
+      run_dsrl("export --run " + dir + "/run --format c --shield --margin -1 --out " + dir + "/p.c");
+  EXPECT_NE(negative.exit_code, 0);
+  EXPECT_EQ(negative.err, "dsrl: error: C shield export: the margin must be >= 0 and finite (got -1)\n");
 }
 
 }  // namespace
