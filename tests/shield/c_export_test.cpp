@@ -394,42 +394,75 @@ std::vector<ShieldEpisode> run_shield(const TempDir& dir, const std::string& pro
   return episodes;
 }
 
-// The guarantee in C: from every initial state with a witness, a random controller inside the C
-// shield is deadline-safe, judged by env::Env replaying the actions the shield applied.
-void check_guarantee(const std::string& task_name, int deadline, env::ObservationKind observation,
-                     reward::RewardKind reward, int states, int* interventions, int* accepted) {
-  SCOPED_TRACE(task_name);
-  const task::Task task = task::load_task(task_name);
-  env::EnvConfig config;
-  config.observation = observation;
-  config.reward = reward;
-  if (deadline > 0) config.deadline = deadline;
-  env::Env env(task, config);
-  deadline = env.deadline();
-  const nn::Mlp<float> actor = controller::testing::random_actor(env.observation_dim(), env.action_dim(), {16}, 3);
-  const controller::ExportedPolicy policy = controller::export_sac_policy(actor, env);
+// A random controller on task_name's environment and its C shield, compiled with kShieldHarness.
+struct CompiledShield {
+  task::Task task;
+  env::Env env;
+  controller::ExportedPolicy policy;
   TempDir dir;
-  write_c(to_c_shield(policy, task, "sh"), dir.path().string());
-  write_text(dir.file("shield.c"), kShieldHarness);
-  const std::string program = compile(dir, dir.file("shield.c") + "' '" + dir.file("sh.c"), "shield");
+  std::string program;
 
-  Rng rng(17);
-  std::vector<Vector> x0s;
-  std::vector<std::vector<Vector>> plans;
+  CompiledShield(const std::string& task_name, int deadline, env::ObservationKind observation,
+                 reward::RewardKind reward, std::uint64_t seed, double margin = 0.0)
+      : task(task::load_task(task_name)),
+        env(task, env_config(deadline, observation, reward)),
+        policy(controller::export_sac_policy(
+            controller::testing::random_actor(env.observation_dim(), env.action_dim(), {16}, seed), env)) {
+    CShieldOptions options;
+    options.margin = margin;
+    write_c(to_c_shield(policy, task, "sh", options), dir.path().string());
+    write_text(dir.file("shield.c"), kShieldHarness);
+    program = compile(dir, dir.file("shield.c") + "' '" + dir.file("sh.c"), "shield");
+  }
+
+  static env::EnvConfig env_config(int deadline, env::ObservationKind observation, reward::RewardKind reward) {
+    env::EnvConfig config;
+    config.observation = observation;
+    config.reward = reward;
+    if (deadline > 0) config.deadline = deadline;
+    return config;
+  }
+};
+
+// Initial states drawn from the task's box, each with a witness searched on `judge` (empty where
+// the search found none).
+struct Start {
+  Vector x0;
+  std::vector<Vector> witness;
+};
+std::vector<Start> draw_starts(const task::Task& task, const task::Task& judge, int deadline, int states, Rng& rng) {
+  std::vector<Start> starts;
   for (int e = 0; e < states; ++e) {
     Vector x0(task.state_dim());
     task.initial().sample(rng, x0);
     eval::WitnessQuery query;
     query.state = x0;
     query.steps_left = deadline;
-    const eval::PointResult witness = eval::search_witness(task, query, rng);
-    if (witness.status != eval::PointStatus::witness) continue;
-    x0s.push_back(x0);
-    plans.push_back(witness.actions);
+    const eval::PointResult witness = eval::search_witness(judge, query, rng);
+    starts.push_back({x0, witness.status == eval::PointStatus::witness ? witness.actions : std::vector<Vector>{}});
+  }
+  return starts;
+}
+
+// The guarantee in C: from every initial state with a witness, a random controller inside the C
+// shield is deadline-safe, judged by env::Env replaying the actions the shield applied.
+void check_guarantee(const std::string& task_name, int deadline, env::ObservationKind observation,
+                     reward::RewardKind reward, int states, int* interventions, int* accepted) {
+  SCOPED_TRACE(task_name);
+  CompiledShield c(task_name, deadline, observation, reward, 3);
+  deadline = c.env.deadline();
+  Rng rng(17);
+  std::vector<Vector> x0s;
+  std::vector<std::vector<Vector>> plans;
+  for (const Start& start : draw_starts(c.task, c.task, deadline, states, rng)) {
+    if (start.witness.empty()) continue;
+    x0s.push_back(start.x0);
+    plans.push_back(start.witness);
   }
   ASSERT_GE(x0s.size(), static_cast<std::size_t>(states / 2)) << "too few witnesses to test the guarantee";
-  const std::vector<ShieldEpisode> episodes = run_shield(dir, program, task, deadline, x0s, plans);
+  const std::vector<ShieldEpisode> episodes = run_shield(c.dir, c.program, c.task, deadline, x0s, plans);
   ASSERT_EQ(episodes.size(), x0s.size());
+  env::Env env = c.env;
   for (std::size_t e = 0; e < episodes.size(); ++e) {
     const ShieldEpisode& episode = episodes[e];
     EXPECT_TRUE(episode.guarantee) << "the witness from " << x0s[e].transpose() << " is not deadline-safe in C";
@@ -468,48 +501,27 @@ void check_same_as_library(const std::string& task_name, int deadline, env::Obse
                            reward::RewardKind reward, std::uint64_t seed, int states, int* interventions,
                            int* accepted, int* passed, double margin = 0.0) {
   SCOPED_TRACE(task_name);
-  const task::Task task = task::load_task(task_name);
-  env::EnvConfig config;
-  config.observation = observation;
-  config.reward = reward;
-  if (deadline > 0) config.deadline = deadline;
-  const env::Env env(task, config);
+  CompiledShield compiled(task_name, deadline, observation, reward, seed, margin);
+  const env::Env& env = compiled.env;
   deadline = env.deadline();
-  const nn::Mlp<float> actor =
-      controller::testing::random_actor(env.observation_dim(), env.action_dim(), {16}, seed);
-  const controller::ExportedPolicy policy = controller::export_sac_policy(actor, env);
   const std::unique_ptr<env::Policy> library_controller =
-      controller::network_policy(std::make_shared<const controller::Network>(policy.network), env, "test")();
-  TempDir dir;
-  CShieldOptions options;
-  options.margin = margin;
-  write_c(to_c_shield(policy, task, "sh", options), dir.path().string());
-  write_text(dir.file("shield.c"), kShieldHarness);
-  const std::string program = compile(dir, dir.file("shield.c") + "' '" + dir.file("sh.c"), "shield");
-
+      controller::network_policy(std::make_shared<const controller::Network>(compiled.policy.network), env, "test")();
   ShieldConfig library;
   library.search = false;
   library.margin = margin;
-  const task::Task judge = conservative_task(task, margin);
   Rng rng(seed);
   std::vector<Vector> x0s;
   std::vector<std::vector<Vector>> plans;
-  for (int e = 0; e < states; ++e) {
-    Vector x0(task.state_dim());
-    task.initial().sample(rng, x0);
-    eval::WitnessQuery query;
-    query.state = x0;
-    query.steps_left = deadline;
-    const eval::PointResult witness = eval::search_witness(judge, query, rng);
-    // Each state twice: with the witness as the first plan, and with none.
-    if (witness.status == eval::PointStatus::witness) {
-      x0s.push_back(x0);
-      plans.push_back(witness.actions);
+  // Each state twice: with the witness as the first plan, and with none.
+  for (const Start& start : draw_starts(compiled.task, conservative_task(compiled.task, margin), deadline, states, rng)) {
+    if (!start.witness.empty()) {
+      x0s.push_back(start.x0);
+      plans.push_back(start.witness);
     }
-    x0s.push_back(x0);
+    x0s.push_back(start.x0);
     plans.emplace_back();
   }
-  const std::vector<ShieldEpisode> c = run_shield(dir, program, task, deadline, x0s, plans);
+  const std::vector<ShieldEpisode> c = run_shield(compiled.dir, compiled.program, compiled.task, deadline, x0s, plans);
   ASSERT_EQ(c.size(), x0s.size());
   for (std::size_t e = 0; e < x0s.size(); ++e) {
     SCOPED_TRACE(fmt::format("x0 = {} with {}", fmt::join(x0s[e], ", "), plans[e].empty() ? "no plan" : "a witness"));
