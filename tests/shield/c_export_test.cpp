@@ -499,7 +499,7 @@ TEST(CShield, RandomControllerIsDeadlineSafeFromEveryWitnessState) {
 // decisions step by step, and the same actions to the float precision of the C network.
 void check_same_as_library(const std::string& task_name, int deadline, env::ObservationKind observation,
                            reward::RewardKind reward, std::uint64_t seed, int states, int* interventions,
-                           int* accepted, int* passed, double margin = 0.0) {
+                           int* accepted, int* passed, double* worst_action, double margin = 0.0) {
   SCOPED_TRACE(task_name);
   CompiledShield compiled(task_name, deadline, observation, reward, seed, margin);
   const env::Env& env = compiled.env;
@@ -540,6 +540,7 @@ void check_same_as_library(const std::string& task_name, int deadline, env::Obse
       const Vector& u = lib.trajectory.actions[t];
       for (Eigen::Index i = 0; i < u.size(); ++i) {
         ASSERT_NEAR(c[e].actions[t][i], u[i], 1e-4 * (1.0 + std::abs(u[i]))) << "step " << t;
+        *worst_action = std::max(*worst_action, std::abs(c[e].actions[t][i] - u[i]) / (1.0 + std::abs(u[i])));
       }
       *interventions += expected == 1;
       *accepted += expected == 0;
@@ -550,24 +551,26 @@ void check_same_as_library(const std::string& task_name, int deadline, env::Obse
 
 TEST(CShield, TakesTheLibrarysDecisionsWithTheSearchOff) {
   int interventions = 0, accepted = 0, passed = 0;
+  double worst = 0.0;
   check_same_as_library("dcmotor", 15, env::ObservationKind::rmdp_compact, reward::RewardKind::ds, 3, 10,
-                        &interventions, &accepted, &passed);
+                        &interventions, &accepted, &passed, &worst);
   check_same_as_library("attitude", 15, env::ObservationKind::plain, reward::RewardKind::ds, 4, 3, &interventions,
-                        &accepted, &passed);
+                        &accepted, &passed, &worst);
   check_same_as_library(example("double-integrator.toml"), 0, env::ObservationKind::time, reward::RewardKind::pbrs, 5,
-                        6, &interventions, &accepted, &passed);
+                        6, &interventions, &accepted, &passed, &worst);
   check_same_as_library(example("unicycle.toml"), 0, env::ObservationKind::rmdp, reward::RewardKind::ds_pac, 6, 3,
-                        &interventions, &accepted, &passed);
+                        &interventions, &accepted, &passed, &worst);
   check_same_as_library(example("pendulum-swing.toml"), 0, env::ObservationKind::rmdp_compact, reward::RewardKind::ds,
-                        7, 3, &interventions, &accepted, &passed);
+                        7, 3, &interventions, &accepted, &passed, &worst);
   // With a margin both judge with the conservative task (the witnesses are searched on it).
   check_same_as_library("dcmotor", 15, env::ObservationKind::rmdp_compact, reward::RewardKind::ds, 8, 8,
-                        &interventions, &accepted, &passed, 0.05);
+                        &interventions, &accepted, &passed, &worst, 0.05);
   check_same_as_library(example("two-mass-spring.toml"), 0, env::ObservationKind::time, reward::RewardKind::ds, 9, 4,
-                        &interventions, &accepted, &passed, 0.02);
+                        &interventions, &accepted, &passed, &worst, 0.02);
   ::testing::Test::RecordProperty("interventions", interventions);
   ::testing::Test::RecordProperty("accepted", accepted);
   ::testing::Test::RecordProperty("passed", passed);
+  ::testing::Test::RecordProperty("worst_relative_action_difference", fmt::format("{:.3g}", worst));
   EXPECT_GT(interventions, 0);
   EXPECT_GT(accepted, 0);
   EXPECT_GT(passed, 0);
