@@ -1,7 +1,6 @@
 // dsrl export --format c --shield through the binary: the files compile with gcc -std=c99 -Wall
-// -Wextra -Werror, and the C shield takes, step by step, the actions `dsrl simulate --shield
-// --shield-search off` takes (tests/shield/c_export_test.cpp compares them from witness plans,
-// where the shield intervenes, through the library).
+// -Wextra -Werror, and the C shield takes, step by step, the decisions and actions of `dsrl
+// simulate --shield --shield-search off`, from the first plan of dsrl's own search and from none.
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
@@ -18,18 +17,21 @@
 namespace dsrl::testing {
 namespace {
 
-// Per input line "x0": reset with NULL, then T steps of the model; prints reset's result, then
-// per step the code and the action.
+// Per input line "x0 has_plan [plan]": reset with the plan or NULL, then T steps of the model;
+// prints reset's result, then per step the code and the action.
 const char* kHarness = R"C(
 #include <stdio.h>
 #include "ctrl.h"
 static ctrl_shield s;
+static double plan[ctrl_DEADLINE * ctrl_ACT_DIM];
 int main(void) {
   double x[ctrl_STATE_DIM], u[ctrl_ACT_DIM], x_next[ctrl_STATE_DIM];
-  int i, t;
+  int i, t, has_plan;
   for (;;) {
     for (i = 0; i < ctrl_STATE_DIM; ++i) if (scanf("%lf", &x[i]) != 1) return 0;
-    printf("%d\n", ctrl_shield_reset(&s, x, NULL));
+    if (scanf("%d", &has_plan) != 1) return 1;
+    for (i = 0; i < (has_plan ? ctrl_DEADLINE * ctrl_ACT_DIM : 0); ++i) if (scanf("%lf", &plan[i]) != 1) return 1;
+    printf("%d\n", ctrl_shield_reset(&s, x, has_plan ? plan : NULL));
     for (t = 0; t < ctrl_DEADLINE; ++t) {
       printf("%d ", ctrl_shield_step(&s, x, u));
       for (i = 0; i < ctrl_ACT_DIM; ++i) printf("%.17g ", u[i]);
@@ -53,7 +55,7 @@ std::vector<double> numbers(const std::string& text) {
   return values;
 }
 
-TEST(ShieldCCli, ExportCompilesAndTakesTheClosedLoopsActions) {
+TEST(ShieldCCli, ExportCompilesAndDecidesAsSimulateShield) {
   const std::string dir = make_temp_dir();
   const CommandResult train = run_dsrl(
       "train --task dcmotor --deadline 15 --reward ds --obs rmdp-compact --hidden 16,16 --steps 1500 "
@@ -74,47 +76,60 @@ TEST(ShieldCCli, ExportCompilesAndTakesTheClosedLoopsActions) {
   // States across the DC motor's initial box: the run reaches from some and not from others.
   const std::vector<std::vector<double>> states = {
       {0.1, 0, 0}, {1.0, 0.5, -5}, {2.5, -0.5, 8}, {0.5, 1, 3}, {3.0, 0, 0}, {1.57, 0, 0}, {2.0, 0.2, -9}};
-  std::string input;
-  for (const auto& x : states) input += fmt::format("{:.17g} {:.17g} {:.17g}\n", x[0], x[1], x[2]);
-  std::ofstream(dir + "/input.txt") << input;
-  ASSERT_EQ(shell("'" + dir + "/harness' < '" + dir + "/input.txt'", dir + "/output.txt"), 0);
-  const std::vector<double> c = numbers(read_file(dir + "/output.txt"));
-
   const int T = 15;
-  std::size_t k = 0;
-  int guaranteed = 0;
+  int guaranteed = 0, interventions = 0, compared = 0;
   for (const auto& x : states) {
     SCOPED_TRACE(fmt::format("x0 = {}, {}, {}", x[0], x[1], x[2]));
-    ASSERT_LT(k, c.size());
-    const bool guarantee = c[k++] != 0.0;
-    guaranteed += guarantee;
-    // Without a given plan the first fallback is the controller's own rollout: dsrl's shield with
-    // its search off decides the same way (every step the controller's, or passed through).
-    const CommandResult sim =
-        run_dsrl(fmt::format("simulate --run {}/run --x0 {:.17g},{:.17g},{:.17g} --clip on --shield --shield-search off "
-                             "--json",
-                             dir, x[0], x[1], x[2]));
-    ASSERT_EQ(sim.exit_code, 0) << sim.err;
-    const auto j = nlohmann::json::parse(sim.out);
-    const auto& actions = j.at("actions");
-    const auto& checks = j.at("shield").at("checks");
-    EXPECT_EQ(j.at("shield").at("guaranteed").get<bool>(), guarantee);
-    for (int t = 0; t < T; ++t) {
-      ASSERT_LT(k + 1, c.size());
-      const int code = static_cast<int>(c[k++]);
-      const double u = c[k++];
-      EXPECT_EQ(code, guarantee ? 0 : 2) << "step " << t;
-      // simulate stops at the episode's end (a collision ends an rmdp-compact episode).
-      if (static_cast<std::size_t>(t) < actions.size()) {
-        EXPECT_EQ(checks[static_cast<std::size_t>(t)].get<std::string>(), guarantee ? "controller" : "pass");
-        const double expected = actions[static_cast<std::size_t>(t)][0].get<double>();
+    const std::string x0 = fmt::format("{:.17g},{:.17g},{:.17g}", x[0], x[1], x[2]);
+    // The first plan of dsrl's own search (simulate --shield reports it), then both shields from it
+    // with the per-step search off; and both from no plan (the controller's own rollout).
+    const CommandResult searched = run_dsrl("simulate --run " + dir + "/run --x0 " + x0 + " --clip on --shield --json");
+    ASSERT_EQ(searched.exit_code, 0) << searched.err;
+    std::vector<std::string> plan_items;
+    std::string c_plan;
+    const auto first = nlohmann::json::parse(searched.out);
+    for (const auto& u : first.at("shield").at("initial_plan")) {
+      plan_items.push_back(fmt::format("{:.17g}", u.at(0).get<double>()));
+      c_plan += plan_items.back() + " ";
+    }
+    for (const bool with_plan : {true, false}) {
+      if (with_plan && plan_items.empty()) continue;
+      SCOPED_TRACE(with_plan ? "with the search's first plan" : "with no plan");
+      const CommandResult sim = run_dsrl("simulate --run " + dir + "/run --x0 " + x0 +
+                                         " --clip on --shield --shield-search off --json" +
+                                         (with_plan ? " --shield-plan '" + fmt::format("{}", fmt::join(plan_items, ";")) + "'" : ""));
+      ASSERT_EQ(sim.exit_code, 0) << sim.err;
+      const auto j = nlohmann::json::parse(sim.out);
+      const auto& actions = j.at("actions");
+      const auto& checks = j.at("shield").at("checks");
+
+      std::ofstream(dir + "/input.txt") << fmt::format("{:.17g} {:.17g} {:.17g} {} {}\n", x[0], x[1], x[2],
+                                                       with_plan ? 1 : 0, with_plan ? c_plan : "");
+      ASSERT_EQ(shell("'" + dir + "/harness' < '" + dir + "/input.txt'", dir + "/output.txt"), 0);
+      const std::vector<double> c = numbers(read_file(dir + "/output.txt"));
+      ASSERT_EQ(c.size(), 1u + 2u * T);
+      const bool guarantee = c[0] != 0.0;
+      EXPECT_EQ(j.at("shield").at("guaranteed").get<bool>(), guarantee);
+      guaranteed += guarantee;
+      // simulate stops at the episode's end (a collision ends an episode without a guarantee).
+      ASSERT_LE(actions.size(), static_cast<std::size_t>(T));
+      for (std::size_t t = 0; t < actions.size(); ++t) {
+        const int code = static_cast<int>(c[1 + 2 * t]);
+        const double u = c[2 + 2 * t];
+        const std::string check = checks[t].get<std::string>();
+        EXPECT_EQ(code, check == "rejected" ? 1 : check == "pass" ? 2 : 0) << "step " << t << ": " << check;
+        interventions += code == 1;
+        const double expected = actions[t][0].get<double>();
         // The C network is float, dsrl's double: the actions agree to float precision.
         EXPECT_NEAR(u, expected, 1e-4 * (1.0 + std::abs(expected))) << "step " << t;
+        ++compared;
       }
     }
   }
-  EXPECT_EQ(k, c.size());
-  RecordProperty("guaranteed_states", guaranteed);
+  EXPECT_GT(interventions, 0);
+  EXPECT_GT(compared, 7 * T);
+  RecordProperty("interventions", interventions);
+  RecordProperty("guaranteed_episodes", guaranteed);
 }
 
 TEST(ShieldCCli, ShieldWithAnotherFormatIsOneLine) {
