@@ -148,7 +148,7 @@ void Env::reset(const Eigen::Ref<const Vector>& s0) {
 void Env::assign_episode(const Env& other) {
   if (this == &other) return;
   require(other.state_.size() == state_.size() && other.action_.size() == action_.size() &&
-              other.observation_dim_ == observation_dim_ && other.deadline_ == deadline_,
+              other.observation_dim() == observation_dim() && other.deadline() == deadline(),
           "assign_episode: the episodes' sizes or deadlines differ");
   state_ = other.state_;
   next_state_ = other.next_state_;
