@@ -6,5 +6,5 @@ foreach(module IN LISTS DSRL_MODULES)
     target_link_libraries(dsrl PRIVATE dsrl_${module})
   endif()
 endforeach()
-# The issue contract: the build puts the program at build/dsrl.
+# Scripts, tests and the docs run the program as build/dsrl.
 set_target_properties(dsrl PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})

@@ -9,6 +9,8 @@
 #include <string>
 #include <string_view>
 
+#include "dsrl/core/text.h"
+
 namespace dsrl::cli {
 
 using AddCommands = void (*)(CLI::App& app);
@@ -19,9 +21,6 @@ bool register_command_group(int order, AddCommands add);
 
 /// Prints one JSON object on stdout followed by a newline.
 void print_json(const nlohmann::json& object);
-
-/// Splits "a,b,c" into doubles. @throws InvalidArgument naming `what` on a malformed number.
-std::vector<double> parse_number_list(std::string_view text, std::string_view what);
 
 }  // namespace dsrl::cli
 

@@ -25,28 +25,13 @@ struct CompareOptions {
   bool no_plot = false, json = false, plan_only = false, overwrite = false;
 };
 
-std::vector<std::string> split_words(const std::string& text) {
-  std::vector<std::string> out;
-  std::stringstream in(text);
-  std::string word;
-  while (std::getline(in, word, ','))
-    if (!word.empty()) out.push_back(word);
-  return out;
-}
-
 void run_compare(const CompareOptions& c) {
-  std::vector<int> deadlines;
-  if (c.deadlines.empty()) {
-    deadlines.push_back(task::load_task(c.task).deadline());
-  } else {
-    for (double d : parse_number_list(c.deadlines, "--deadlines")) {
-      require(d == std::floor(d) && d >= 1 && d < 1e6, "--deadlines: {} is not a whole number >= 1", d);
-      deadlines.push_back(static_cast<int>(d));
-    }
-  }
+  const std::vector<int> deadlines = c.deadlines.empty()
+                                         ? std::vector<int>{task::load_task(c.task).deadline()}
+                                         : experiment::parse_deadline_list(c.deadlines);
   experiment::ReproduceOptions o;
   o.table = 0;
-  o.cells = experiment::comparison_cells(c.task, deadlines, split_words(c.rewards),
+  o.cells = experiment::comparison_cells(c.task, deadlines, split_names(c.rewards),
                                          c.obs.empty() ? std::nullopt : std::optional(c.obs));
   o.budget = experiment::budget_by_name(c.budget);
   o.out = c.out;
@@ -64,9 +49,9 @@ void run_compare(const CompareOptions& c) {
   if (!c.json) fmt::print("compare: {}\n", setup);
   const experiment::ReproduceResult r = experiment::reproduce_table(o);
   if (c.plan_only) {
-    fmt::print("planned the comparison's runs in {}/manifest.jsonl; run them (dsrl sweep run|slurm "
-               "{}), then run this command again without --plan-only\n",
-               c.out, c.out);
+    fmt::print("planned the comparison's runs in {}; run them (dsrl sweep run|slurm {}), then run "
+               "this command again without --plan-only\n",
+               experiment::table_files(o).manifest, c.out);
     return;
   }
   if (c.json) {
@@ -76,8 +61,9 @@ void run_compare(const CompareOptions& c) {
     print_json(j);
     return;
   }
-  std::cout << read_text_file(c.out + "/compare.md");
-  fmt::print("wrote {0}/compare.md, {0}/compare.csv, {0}/compare.json\n", c.out);
+  const experiment::TableFiles files = experiment::table_files(o);
+  std::cout << read_text_file(files.markdown);
+  fmt::print("wrote {}, {}, {}\n", files.markdown, files.csv, files.json);
 }
 
 void add_compare(CLI::App& app) {

@@ -49,13 +49,7 @@ void run_table(int table, const TableOptions& t) {
   o.seed = t.seed;
   if (!t.obs.empty()) o.observation = t.obs;
   if (t.steps > 0) o.steps = t.steps;
-  if (!t.deadlines.empty()) {
-    for (double d : parse_number_list(t.deadlines, "--deadlines")) {
-      require(d == std::floor(d) && std::abs(d) < 1e6,
-              fmt::format("--deadlines: {} is not a whole number", d));
-      o.deadlines.push_back(static_cast<int>(d));
-    }
-  }
+  if (!t.deadlines.empty()) o.deadlines = experiment::parse_deadline_list(t.deadlines);
   o.rewards = t.rewards;
   if (!t.stl_variant.empty()) o.stl_variant = t.stl_variant;
   o.plot = !t.no_plot;
@@ -64,7 +58,7 @@ void run_table(int table, const TableOptions& t) {
   o.overwrite = t.overwrite;
   const experiment::ReproduceResult r = experiment::reproduce_table(o);
   if (t.plan_only) {
-    const std::string manifest = t.out + "/manifest.jsonl";
+    const std::string manifest = experiment::table_files(o).manifest;
     if (t.json) {
       print_json({{"manifest", manifest}, {"out", t.out}});
       return;
@@ -80,9 +74,10 @@ void run_table(int table, const TableOptions& t) {
     print_json(j);
     return;
   }
-  std::ifstream md(fmt::format("{}/table{}.md", t.out, table));
+  const experiment::TableFiles files = experiment::table_files(o);
+  std::ifstream md(files.markdown);
   std::cout << md.rdbuf();
-  fmt::print("wrote {0}/table{1}.md, {0}/table{1}.csv, {0}/table{1}.json\n", t.out, table);
+  fmt::print("wrote {}, {}, {}\n", files.markdown, files.csv, files.json);
 }
 
 void add_table(CLI::App* reproduce, int table) {

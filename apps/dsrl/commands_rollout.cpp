@@ -12,33 +12,19 @@
 #include "command.h"
 #include "controller_options.h"
 #include "dsrl/core/error.h"
+#include "dsrl/core/text.h"
 #include "dsrl/env/env.h"
 #include "dsrl/env/policy.h"
 #include "dsrl/env/propositions.h"
 #include "dsrl/env/rollout.h"
 #include "dsrl/env/trajectory_csv.h"
 #include "dsrl/eval/evaluate.h"
+#include "dsrl/eval/record.h"
 #include "dsrl/run/closed_loop.h"
 #include "dsrl/task/registry.h"
 
 namespace dsrl::cli {
 namespace {
-
-nlohmann::json optional_json(const std::optional<int>& value) {
-  return value ? nlohmann::json(*value) : nlohmann::json(nullptr);
-}
-
-nlohmann::json episode_json(const env::EpisodeSummary& s) {
-  return {{"return", s.episode_return},         {"deadline_safe", s.deadline_safe},
-          {"reach_step", optional_json(s.reach_step)}, {"collision_step", optional_json(s.collision_step)},
-          {"failure_step", optional_json(s.failure_step)}, {"steps", s.steps}};
-}
-
-std::string vector_text(const Vector& x) {
-  std::vector<std::string> items;
-  for (Eigen::Index i = 0; i < x.size(); ++i) items.push_back(fmt::format("{:.6g}", x[i]));
-  return fmt::format("[{}]", fmt::join(items, ", "));
-}
 
 void add_rollout(CLI::App& app) {
   auto* cmd = app.add_subcommand(
@@ -95,71 +81,63 @@ void add_rollout(CLI::App& app) {
     require(closed_loop || c.clip == "on", "--clip is for --run and --controller (fixed policies act inside the box)");
     require(o->policy == "random" || o->policy == "zero",
             "--policy must be random or zero (got '{}')", o->policy);
-    std::optional<env::Env> env;
     // Outlives `actor`: a run's policies use the parameters its factory holds.
     std::optional<run::Controller> controller;
-    std::unique_ptr<env::Policy> actor;
-    std::string description;
     Rng rng(o->seed);
-    if (closed_loop) {
-      ControllerOptions spec = c;
-      if (obs->count() > 0) spec.observation = o->observation;
-      if (reward->count() > 0) spec.reward = o->reward;
-      controller.emplace(run::open_controller(spec.spec()));
-      for (const std::string& note : controller->notes) fmt::print(stderr, "dsrl: note: {}\n", note);
-      actor = controller->policy();
-      env.emplace(controller->env);
-      description = controller->description;
-    } else {
-      env::EnvConfig config;
-      config.reward = reward::parse_reward_kind(o->reward);
-      config.observation = env::parse_observation_kind(o->observation);
-      config.deadline = c.deadline;
-      config.reward_parameters = o->parameters;
-      env.emplace(task::load_task(*c.task), config);
-      if (o->policy == "zero") {
-        actor = std::make_unique<env::ZeroPolicy>(env->task().actions());
-      } else {
-        actor = std::make_unique<env::RandomPolicy>(env->task().actions(), rng);
-      }
-      description = fmt::format("policy {}", o->policy);
+    ControllerOptions options = c;
+    if (!closed_loop || obs->count() > 0) options.observation = o->observation;
+    if (!closed_loop || reward->count() > 0) options.reward = o->reward;
+    run::ControllerSpec spec = options.spec();
+    if (!closed_loop) {
+      spec.policy_name = fmt::format("policy {}", o->policy);
+      spec.reward_parameters = o->parameters;
+      // Random actions come from the episodes' generator, as they always have.
+      spec.policy = [&controller, &rng, zero = o->policy == "zero"]() -> std::unique_ptr<env::Policy> {
+        const task::ActionSpace& actions = controller->env.task().actions();
+        if (zero) return std::make_unique<env::ZeroPolicy>(actions);
+        return std::make_unique<env::RandomPolicy>(actions, rng);
+      };
     }
+    controller.emplace(run::open_controller(spec));
+    for (const std::string& note : controller->notes) fmt::print(stderr, "dsrl: note: {}\n", note);
+    const std::unique_ptr<env::Policy> actor = controller->policy();
+    env::Env env = controller->env;
+    const std::string& description = controller->description;
     std::vector<env::Trajectory> trajectories;
     const std::vector<env::EpisodeSummary> summaries =
-        env::play_episodes(*env, *actor, rng, o->episodes, &trajectories);
+        env::play_episodes(env, *actor, rng, o->episodes, &trajectories);
     if (!o->trajectories_csv.empty()) {
       std::vector<int> labels(summaries.size());
       std::iota(labels.begin(), labels.end(), 0);
       env::write_trajectories_csv_file(
-          o->trajectories_csv, env->task(), trajectories, labels,
+          o->trajectories_csv, env.task(), trajectories, labels,
           fmt::format("dsrl rollout: {}, {} episodes (seed {}), T = {}", description, o->episodes, o->seed,
-                      env->deadline()));
+                      env.deadline()));
     }
-    int safe = 0;
-    for (const env::EpisodeSummary& s : summaries) safe += s.deadline_safe ? 1 : 0;
-    const double rate = static_cast<double>(safe) / o->episodes;
-    const std::string reward_name = reward::to_string(env->config().reward);
+    const int safe = eval::count_deadline_safe(summaries);
+    const double rate = eval::deadline_safe_rate(summaries);
+    const std::string reward_name = reward::to_string(env.config().reward);
     if (o->json) {
       nlohmann::json episodes = nlohmann::json::array();
       for (std::size_t e = 0; e < summaries.size(); ++e) {
-        nlohmann::json ep = episode_json(summaries[e]);
+        nlohmann::json ep = eval::episode_json(summaries[e]);
         ep.update(run::trajectory_json(trajectories[e]));
         episodes.push_back(std::move(ep));
       }
-      print_json({{"task", env->task().name()},
-                  {"deadline", env->deadline()},
+      print_json({{"task", env.task().name()},
+                  {"deadline", env.deadline()},
                   {"reward", reward_name},
-                  {"obs", env::to_string(env->config().observation)},
+                  {"obs", env::to_string(env.config().observation)},
                   {"controller", description},
-                  {"clip", env->config().clip_actions},
+                  {"clip", env.config().clip_actions},
                   {"episodes", episodes},
                   {"ds_rate", rate}});
       return;
     }
     fmt::print("task {} (T = {}, dt = {} s), reward {}, {} observations, {}{}, {} episodes (seed {})\n",
-               env->task().name(), env->deadline(), env->task().dt(), reward_name,
-               env::to_string(env->config().observation), description,
-               env->config().clip_actions ? "" : ", actions not clipped", o->episodes, o->seed);
+               env.task().name(), env.deadline(), env.task().dt(), reward_name,
+               env::to_string(env.config().observation), description,
+               env.config().clip_actions ? "" : ", actions not clipped", o->episodes, o->seed);
     const std::size_t shown = std::min<std::size_t>(summaries.size(), 20);
     auto step_text = [](const std::optional<int>& k) { return k ? std::to_string(*k) : std::string("-"); };
     for (std::size_t e = 0; e < shown; ++e) {
@@ -167,7 +145,7 @@ void add_rollout(CLI::App& app) {
       fmt::print("\nepisode {} from x0 = {}: {}, reach step {}, collision step {}, failure step {}, return {:.6g}\n",
                  e, vector_text(trajectories[e].states.front()), eval::outcome_name(eval::classify(s)),
                  step_text(s.reach_step), step_text(s.collision_step), step_text(s.failure_step), s.episode_return);
-      fmt::print("{}", run::trajectory_text(env->task(), trajectories[e]));
+      fmt::print("{}", run::trajectory_text(env.task(), trajectories[e]));
     }
     if (shown < summaries.size())
       fmt::print("\n... ({} more episodes; --json or --trajectories FILE.csv gives all)\n", summaries.size() - shown);

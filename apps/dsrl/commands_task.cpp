@@ -11,7 +11,9 @@
 #include "command.h"
 #include "controller_options.h"
 #include "dsrl/core/error.h"
+#include "dsrl/core/text.h"
 #include "dsrl/env/rollout.h"
+#include "dsrl/eval/record.h"
 #include "dsrl/env/trajectory_csv.h"
 #include "dsrl/run/closed_loop.h"
 #include "dsrl/task/registry.h"
@@ -78,13 +80,6 @@ void add_task_show(CLI::App& app) {
   show->callback([name] { std::cout << task::task_to_toml(task::load_task(*name)); });
 }
 
-std::string vector_text(const Vector& x) {
-  std::vector<std::string> items;
-  for (Eigen::Index i = 0; i < x.size(); ++i) items.push_back(fmt::format("{:.6g}", x[i]));
-  return fmt::format("[{}]", fmt::join(items, ", "));
-}
-
-nlohmann::json optional_step(const std::optional<int>& k) { return k ? nlohmann::json(*k) : nlohmann::json(nullptr); }
 
 void add_simulate(CLI::App& app) {
   auto* cmd = app.add_subcommand(
@@ -154,21 +149,13 @@ void add_simulate(CLI::App& app) {
       task = env.task();
       const env::EpisodeSummary& e = loop.episode;
       extra["end"] = env::to_string(loop.end);
-      extra["episode"] = {{"steps", e.steps},
-                          {"deadline_safe", e.deadline_safe},
-                          {"reach_step", optional_step(e.reach_step)},
-                          {"collision_step", optional_step(e.collision_step)},
-                          {"failure_step", optional_step(e.failure_step)},
-                          {"return", e.episode_return}};
+      extra["episode"] = eval::episode_json(e);
       header = fmt::format("task {} (dt = {} s, T = {}), {}, actions {}clipped, {} steps from x0 = {}\n",
                            env.task().name(), env.task().dt(), env.deadline(), controller.description,
                            env.config().clip_actions ? "" : "not ", steps, vector_text(x0));
       const bool finished = e.steps == env.deadline() || e.collision_step || e.failure_step;
       footer = fmt::format("episode over steps 1..{}{}: {}, reach step {}, return {:.6g}\n", e.steps,
-                           finished ? "" : " (not finished)", e.deadline_safe ? "deadline-safe"
-                           : e.collision_step ? fmt::format("collision at step {}", *e.collision_step)
-                           : e.failure_step ? fmt::format("failure at step {}", *e.failure_step)
-                           : finished ? "missed" : "undecided",
+                           finished ? "" : " (not finished)", eval::outcome_text(e, env.deadline()),
                            e.reach_step ? std::to_string(*e.reach_step) : "-", e.episode_return);
       if (loop.end == env::ClosedLoopEnd::episode_end) {
         footer += fmt::format("stopped at step {}: the {} observation exists only while the episode lasts\n",

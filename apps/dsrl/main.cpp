@@ -3,7 +3,6 @@
 #include <fmt/format.h>
 
 #include <algorithm>
-#include <charconv>
 #include <cstdio>
 #include <exception>
 #include <iostream>
@@ -28,25 +27,6 @@ bool register_command_group(int order, AddCommands add) {
 }
 
 void print_json(const nlohmann::json& object) { std::cout << object.dump() << '\n' << std::flush; }
-
-std::vector<double> parse_number_list(std::string_view text, std::string_view what) {
-  std::vector<double> values;
-  std::size_t start = 0;
-  while (start <= text.size()) {
-    std::size_t end = text.find(',', start);
-    if (end == std::string_view::npos) end = text.size();
-    std::string_view item = text.substr(start, end - start);
-    while (!item.empty() && item.front() == ' ') item.remove_prefix(1);
-    while (!item.empty() && item.back() == ' ') item.remove_suffix(1);
-    double value = 0.0;
-    const auto [ptr, ec] = std::from_chars(item.data(), item.data() + item.size(), value);
-    require(!item.empty() && ec == std::errc() && ptr == item.data() + item.size(),
-            fmt::format("{}: '{}' is not a number", what, item));
-    values.push_back(value);
-    start = end + 1;
-  }
-  return values;
-}
 
 }  // namespace dsrl::cli
 

@@ -1,11 +1,7 @@
 """Training runs, evaluation and the P* bracket."""
 
-import json
-import math
 import os
 from collections.abc import Mapping
-
-import numpy as np
 
 from . import _dsrl
 
@@ -18,37 +14,9 @@ except ImportError:  # Python < 3.11
         _toml = None
 
 
-def _toml_value(key, value):
-    if isinstance(value, (bool, np.bool_)):
-        return "true" if value else "false"
-    if isinstance(value, (int, np.integer)):
-        return str(int(value))
-    if isinstance(value, (float, np.floating)):
-        x = float(value)
-        if math.isnan(x):
-            return "nan"
-        if math.isinf(x):
-            return "inf" if x > 0 else "-inf"
-        return repr(x)
-    if isinstance(value, _dsrl.Task):
-        if value.name in _dsrl.tasks():
-            return json.dumps(value.name)
-        raise _dsrl.InvalidArgument(
-            f"train: '{key}' is a task built from text; give its .toml path (or a built-in name)")
-    if isinstance(value, os.PathLike):
-        return json.dumps(os.fspath(value))
-    if isinstance(value, str):
-        return json.dumps(value)
-    if isinstance(value, (list, tuple, np.ndarray)):
-        return "[" + ", ".join(_toml_value(key, v) for v in value) + "]"
-    raise _dsrl.InvalidArgument(
-        f"train: the value of '{key}' ({type(value).__name__}) is not a number, string, bool or "
-        "list")
-
-
 def _fields(options):
-    """(name, TOML text) pairs; names as `dsrl train` spells them (buffer_size = buffer-size);
-    None leaves a field at its default."""
+    """(name, value) pairs, the C++ side writes each value as TOML; names as `dsrl train` spells
+    them (buffer_size = buffer-size); None leaves a field at its default."""
     out = []
     for key, value in options.items():
         if not isinstance(key, str):
@@ -56,7 +24,7 @@ def _fields(options):
         if value is None:
             continue
         name = key.replace("_", "-")
-        out.append((name, _toml_value(name, value)))
+        out.append((name, value))
     return out
 
 
@@ -149,8 +117,8 @@ def evaluate(policy, task=None, points=1000, seed=0, *, obs=None, reward=None, d
     (batch, obs_dim) float64 array of observations and returns (batch, action_dim) actions
     ((batch,) for one input, or integer indices for a discrete task). A callable is called from
     one thread with the GIL held; threads > 1 is for dsrl.Policy only. obs, reward, deadline and
-    reward parameters default to the policy's own (a run's) or to rmdp-compact, ds and the
-    task's deadline.
+    reward parameters default to the policy's own (a run's, or an ONNX network's as `dsrl eval
+    --controller` reads it) or to `dsrl train`'s (rmdp-compact, ds) and the task's deadline.
 
     Returns a dict: ds_rate, ci95 [lo, hi], the outcome rates (reach_rate, collision_rate,
     failure_rate, miss_rate) and counts (deadline_safe, reached, collided, failed, missed),
@@ -164,10 +132,11 @@ def evaluate(policy, task=None, points=1000, seed=0, *, obs=None, reward=None, d
                           interval, bool(episodes), reward_params)
 
 
-def optimal(task, deadline=None, points=1000, seed=0, *, threads=1, max_iterations=150,
-            max_starts=12, max_seconds=None, per_point=False):
+def optimal(task, deadline=None, points=1000, seed=0, *, threads=1, max_iterations=None,
+            max_starts=None, max_seconds=None, per_point=False):
     """The bracket [p_star_lo, p_star_hi] on P*, the best deadline-safe rate any controller can
-    reach on `points` states drawn with `seed` (`dsrl optimal`; eval::optimal_bracket). With
-    per_point=True also each state's status and witness actions."""
+    reach on `points` states drawn with `seed` (`dsrl optimal`; eval::optimal_bracket). The
+    search budget defaults to `dsrl optimal`'s (eval::SearchBudget). With per_point=True also
+    each state's status and witness actions."""
     return _dsrl.optimal(task, deadline, points, seed, threads, max_iterations, max_starts,
                          max_seconds, bool(per_point))

@@ -10,20 +10,25 @@
 #include <fmt/format.h>
 #include <pybind11/stl.h>
 
+#include <algorithm>
 #include <cmath>
 #include <memory>
 #include <optional>
 
 #include "common.h"
+#include "dsrl/controller/network_policy.h"
 #include "dsrl/controller/onnx.h"
 #include "dsrl/controller/policy.h"
 #include "dsrl/core/error.h"
+#include "dsrl/core/toml.h"
 #include "dsrl/eval/evaluate.h"
 #include "dsrl/eval/optimal.h"
 #include "dsrl/experiment/presets.h"
+#include "dsrl/run/closed_loop.h"
 #include "dsrl/run/evaluate.h"
 #include "dsrl/run/progress.h"
 #include "dsrl/run/train.h"
+#include "dsrl/task/registry.h"
 
 namespace dsrl::python {
 namespace {
@@ -67,48 +72,6 @@ py::dict episode_dict(const env::EpisodeSummary& s) {
   return d;
 }
 
-/// A network's policy. "exported" inputs (docs/EXPORT.md: the state unscaled, then the
-/// observation's other entries) are rebuilt from the observation by undoing the task's scaling,
-/// x = c + h o; "observation" inputs are the observation as the environment gives it.
-template <class T>
-class NetworkPolicy final : public env::Policy {
- public:
-  using VectorT = Eigen::Matrix<T, Eigen::Dynamic, 1>;
-  NetworkPolicy(std::shared_ptr<const controller::Network> network, Vector center,
-                Vector half_width)
-      : network_(std::move(network)),
-        center_(std::move(center)),
-        half_width_(std::move(half_width)),
-        evaluator_(*network_),
-        in_(network_->input_size()),
-        out_(network_->output_size()),
-        x_(network_->input_size()) {}
-
-  void act(const Eigen::Ref<const Matrix>& observations, Eigen::Ref<Matrix> actions) override {
-    require(observations.rows() == network_->input_size() &&
-                actions.rows() == network_->output_size() && actions.cols() == observations.cols(),
-            "onnx policy: {}x{} observations and {}x{} actions do not fit a network of {} inputs "
-            "and {} outputs",
-            observations.rows(), observations.cols(), actions.rows(), actions.cols(),
-            network_->input_size(), network_->output_size());
-    const Eigen::Index n = center_.size();
-    for (Eigen::Index j = 0; j < observations.cols(); ++j) {
-      x_ = observations.col(j);
-      x_.head(n) = center_.array() + half_width_.array() * x_.head(n).array();
-      in_ = x_.cast<T>();
-      evaluator_(in_, out_);
-      actions.col(j) = out_.template cast<double>();
-    }
-  }
-
- private:
-  std::shared_ptr<const controller::Network> network_;
-  Vector center_, half_width_;  // empty: the input is the observation
-  controller::Evaluator<T> evaluator_;
-  VectorT in_, out_;
-  Vector x_;
-};
-
 /// A Python callable on a (batch, observation_dim) float64 array, returning (batch, action_dim)
 /// actions ((batch,) for one input or discrete indices). Holds the callable borrowed: the caller
 /// of evaluate keeps it alive, and no reference count changes without the GIL.
@@ -149,7 +112,7 @@ class PythonPolicy final : public env::Policy {
 
 /// dsrl.Policy: a policy that runs in C++, with what it knows about the environment it acts in.
 struct PolicyHandle {
-  std::string kind;  ///< "sac", "dgpq", "onnx"
+  std::string kind;  ///< the run's agent, or "onnx"
   env::PolicyFactory factory;
   int observation_dim = 0;
   int action_rows = 0;  ///< action_dim, or 1 for discrete indices
@@ -161,7 +124,7 @@ struct PolicyHandle {
   /// A run's input map: the box its state inputs are scaled by (env::EnvConfig::observation_scale).
   std::optional<Box> observation_scale;
   std::string source;
-  std::shared_ptr<run::LoadedRun> run;  ///< keeps a run's parameters alive
+  std::shared_ptr<const run::Controller> controller;  ///< a run's, with its parameters
   std::unique_ptr<env::Policy> instance;  ///< for __call__
 
   py::object call(py::handle observations) {
@@ -204,21 +167,26 @@ PolicyHandle load_policy(const std::string& dir, py::handle task, py::handle dea
       throw InvalidArgument("load_policy: task must be a built-in task name or a .toml path");
     override_task = py::str(py::module_::import("os").attr("fspath")(task)).cast<std::string>();
   }
-  auto run = std::make_shared<run::LoadedRun>(run::open_run(dir, override_task, to_deadline(deadline)));
+  run::ControllerSpec spec;
+  spec.run = dir;
+  spec.task = override_task;
+  spec.deadline = to_deadline(deadline);
+  auto controller = std::make_shared<const run::Controller>(run::open_controller(spec));
+  const env::Env& env = controller->env;
   PolicyHandle h;
-  h.kind = run->policy.algorithm;
-  h.factory = run->policy.factory;
-  h.observation_dim = run->env.observation_dim();
-  h.discrete = run->env.discrete_actions();
-  h.action_rows = h.discrete ? 1 : run->env.action_dim();
-  h.task = run->env.task();
-  h.reward = reward::to_string(run->env.config().reward);
-  h.observation = env::to_string(run->env.config().observation);
-  h.deadline = run->env.deadline();
-  h.reward_parameters = run->env.config().reward_parameters;
-  h.observation_scale = run->env.observation_scale();
+  h.kind = controller->algorithm;
+  h.factory = controller->policy;
+  h.observation_dim = env.observation_dim();
+  h.discrete = env.discrete_actions();
+  h.action_rows = h.discrete ? 1 : env.action_dim();
+  h.task = env.task();
+  h.reward = reward::to_string(env.config().reward);
+  h.observation = env::to_string(env.config().observation);
+  h.deadline = env.deadline();
+  h.reward_parameters = env.config().reward_parameters;
+  h.observation_scale = env.observation_scale();
   h.source = dir;
-  h.run = std::move(run);
+  h.controller = std::move(controller);
   return h;
 }
 
@@ -231,8 +199,7 @@ PolicyHandle load_onnx(const std::string& path, py::handle task_object, py::hand
                                  : inputs_object.cast<std::string>();
   require(inputs == "exported" || inputs == "observation",
           "load_onnx: inputs must be 'exported' or 'observation' (got '{}')", inputs);
-  require(precision == "float32" || precision == "float64",
-          "load_onnx: precision must be 'float32' or 'float64' (got '{}')", precision);
+  const controller::Precision arithmetic = controller::parse_precision(precision, "load_onnx");
   PolicyHandle h;
   h.kind = "onnx";
   h.source = path;
@@ -248,35 +215,28 @@ PolicyHandle load_onnx(const std::string& path, py::handle task_object, py::hand
     p.fail_reward = meta.fail_reward;
     h.reward_parameters = p;
   }
-  Vector center, half_width;
+  const int network_inputs = imported.network.input_size();
+  controller::InputMap map;
+  map.observation_dim = network_inputs;
   if (inputs == "exported") {
     require(h.task.has_value(),
             "load_onnx: {} takes the state unscaled (docs/EXPORT.md); pass task= so that the "
             "observation's scaling can be undone (or inputs='observation')",
             path);
     const task::Task& t = *h.task;
-    require(t.features().angles.empty(),
-            "load_onnx: task '{}' observes angles as (cos, sin); the state cannot be rebuilt from "
-            "its observation (use inputs='observation')",
-            t.name());
-    require(imported.network.input_size() >= t.state_dim(),
-            "load_onnx: {} has {} inputs, fewer than task '{}''s {} states", path,
-            imported.network.input_size(), t.name(), t.state_dim());
-    if (t.features().scale) {
-      center = t.observation_box().center();
-      half_width = t.observation_box().half_width();
-      for (Eigen::Index i = 0; i < half_width.size(); ++i)
-        if (half_width[i] == 0.0) half_width[i] = 1.0;
-    }
+    require(network_inputs >= t.state_dim(),
+            "load_onnx: {} has {} inputs, fewer than task '{}''s {} states", path, network_inputs,
+            t.name(), t.state_dim());
+    // An angle is one input and two observation entries (its cos and sin).
+    map = controller::controller_input_map(
+        t, t.observation_box(), network_inputs + static_cast<int>(t.features().angles.size()));
+    // As the command line reads a controller without dsrl's metadata.
+    if (!h.observation) h.observation = controller::observation_without_metadata(network_inputs, t);
   }
   auto network = std::make_shared<const controller::Network>(std::move(imported.network));
-  h.observation_dim = network->input_size();
+  h.observation_dim = static_cast<int>(map.observation_dim);
   h.action_rows = network->output_size();
-  h.factory = [network, center, half_width, precision]() -> std::unique_ptr<env::Policy> {
-    if (precision == "float64")
-      return std::make_unique<NetworkPolicy<double>>(network, center, half_width);
-    return std::make_unique<NetworkPolicy<float>>(network, center, half_width);
-  };
+  h.factory = controller::network_policy(network, std::move(map), arithmetic);
   return h;
 }
 
@@ -305,9 +265,12 @@ py::dict evaluate(py::handle policy, py::handle task_object, int points, py::han
     if (handle != nullptr && from_policy) return *from_policy;
     return std::string(fallback);
   };
+  // Defaults as dsrl train's (a run's policy brings its own).
+  const run::RunConfig defaults;
   const std::string obs = pick(obs_object, handle ? handle->observation : std::nullopt,
-                               "rmdp-compact");
-  const std::string reward = pick(reward_object, handle ? handle->reward : std::nullopt, "ds");
+                               defaults.obs.c_str());
+  const std::string reward = pick(reward_object, handle ? handle->reward : std::nullopt,
+                                  defaults.reward.c_str());
   env::EnvConfig config = to_env_config(reward, obs, deadline_object, reward_params);
   if (deadline_object.is_none() && handle != nullptr && handle->deadline)
     config.deadline = handle->deadline;
@@ -369,16 +332,17 @@ py::dict evaluate(py::handle policy, py::handle task_object, int points, py::han
 }
 
 py::dict optimal(py::handle task_object, py::handle deadline, int points, py::handle seed,
-                 int threads, int max_iterations, int max_starts, py::handle max_seconds,
-                 bool per_point) {
+                 int threads, std::optional<int> max_iterations, std::optional<int> max_starts,
+                 py::handle max_seconds, bool per_point) {
   const task::Task task = to_task(task_object);
   eval::OptimalConfig config;
   config.deadline = to_deadline(deadline);
   config.points = points;
   config.seed = seed.is_none() ? 0 : to_seed(seed, "optimal: seed");
   config.threads = threads;
-  config.budget.max_iterations = max_iterations;
-  config.budget.max_starts = max_starts;
+  // None: eval::SearchBudget's defaults, as dsrl optimal's.
+  if (max_iterations) config.budget.max_iterations = *max_iterations;
+  if (max_starts) config.budget.max_starts = *max_starts;
   if (!max_seconds.is_none()) {
     const double s = max_seconds.cast<double>();
     require(s > 0.0, "optimal: max_seconds must be > 0 (got {})", s);
@@ -435,6 +399,51 @@ class InterruptCheck final : public agent::Callback {
 
 using Fields = std::vector<std::pair<std::string, std::string>>;
 
+/// A Python value as the TOML text run::set_field reads, strings written by core::toml_string.
+std::string toml_value(const std::string& key, py::handle value) {
+  const py::module_ numpy = py::module_::import("numpy");
+  if (py::isinstance<py::bool_>(value) || py::isinstance(value, numpy.attr("bool_")))
+    return value.cast<bool>() ? "true" : "false";
+  if (py::isinstance<py::int_>(value) || py::isinstance(value, numpy.attr("integer")))
+    return std::to_string(value.cast<std::int64_t>());
+  if (py::isinstance<py::float_>(value) || py::isinstance(value, numpy.attr("floating"))) {
+    const double x = value.cast<double>();
+    if (std::isnan(x)) return "nan";
+    if (std::isinf(x)) return x > 0 ? "inf" : "-inf";
+    // Shortest text that reads back to x, with a point or an exponent so TOML reads a float.
+    std::string text = fmt::format("{}", x);
+    if (text.find_first_of(".e") == std::string::npos) text += ".0";
+    return text;
+  }
+  if (py::isinstance<task::Task>(value)) {
+    const task::Task& t = value.cast<const task::Task&>();
+    const std::vector<std::string> names = task::builtin_task_names();
+    if (std::find(names.begin(), names.end(), t.name()) != names.end()) return toml_string(t.name());
+    throw InvalidArgument(fmt::format(
+        "train: '{}' is a task built from text; give its .toml path (or a built-in name)", key));
+  }
+  if (py::hasattr(value, "__fspath__") || py::isinstance<py::str>(value))
+    return toml_string(py::str(py::module_::import("os").attr("fspath")(value)).cast<std::string>());
+  if (py::isinstance<py::list>(value) || py::isinstance<py::tuple>(value) ||
+      py::isinstance(value, numpy.attr("ndarray"))) {
+    std::string text = "[";
+    for (const py::handle item : value) {
+      if (text.size() > 1) text += ", ";
+      text += toml_value(key, item);
+    }
+    return text + "]";
+  }
+  throw InvalidArgument(fmt::format(
+      "train: the value of '{}' ({}) is not a number, string, bool or list", key,
+      py::str(py::type::of(value).attr("__name__")).cast<std::string>()));
+}
+
+Fields toml_fields(const std::vector<std::pair<std::string, py::object>>& values) {
+  Fields fields;
+  for (const auto& [name, value] : values) fields.emplace_back(name, toml_value(name, value));
+  return fields;
+}
+
 /// As `dsrl train` builds it: the config file, then the preset for the task the fields name,
 /// then the fields.
 run::RunConfig make_config(py::handle path, const Fields& fields, const std::string& preset) {
@@ -451,9 +460,10 @@ run::RunConfig make_config(py::handle path, const Fields& fields, const std::str
   return config;
 }
 
-py::dict train(py::handle path, const Fields& fields, const std::string& preset,
-               const std::string& out, bool resume, bool overwrite, py::handle progress) {
-  const run::RunConfig config = make_config(path, fields, preset);
+py::dict train(py::handle path, const std::vector<std::pair<std::string, py::object>>& values,
+               const std::string& preset, const std::string& out, bool resume, bool overwrite,
+               py::handle progress) {
+  const run::RunConfig config = make_config(path, toml_fields(values), preset);
   require(!config.task.empty(), "train: the configuration names no task (give 'task')");
   run::TrainOptions options;
   options.resume = resume;
@@ -467,21 +477,8 @@ py::dict train(py::handle path, const Fields& fields, const std::string& preset,
     s = run::train(config, run::RunDirectory(out), options);
   }
   if (check.interrupted()) throw py::error_already_set();
-  py::dict d;
-  d["algorithm"] = s.algorithm;
-  d["unit"] = s.unit;
-  d["steps"] = s.steps;
-  d["episodes"] = s.episodes;
-  d["wall_s"] = s.wall_s;
-  d["eval_s"] = s.eval_s;
-  d["checkpoint_s"] = s.checkpoint_s;
-  d["checkpoints"] = s.checkpoints;
-  d["steps_per_s"] = s.steps_per_s;
-  d["train_steps_per_s"] = s.train_steps_per_s;
-  d["final_ds_rate"] = s.final_ds_rate;
-  d["final_eval_return"] = s.final_eval_return;
-  d["peak_ds_rate"] = s.peak_ds_rate;
-  d["peak_at"] = s.peak_at;
+  // dsrl train --json's summary, with whether the callback stopped it and the metrics by name.
+  py::dict d = to_python(run::to_json(s));
   d["stopped"] = s.stopped;
   py::dict metrics;
   for (const auto& [name, value] : s.metrics) metrics[py::str(name)] = value;
@@ -560,8 +557,9 @@ void bind_policies(py::module_& m) {
   m.def("train", &train, py::arg("config_path"), py::arg("fields"), py::arg("preset"), py::arg("out"),
         py::arg("resume"), py::arg("overwrite"), py::arg("progress"));
   m.def("config_toml",
-        [](py::handle path, const Fields& fields, const std::string& preset) {
-          return run::to_toml(make_config(path, fields, preset));
+        [](py::handle path, const std::vector<std::pair<std::string, py::object>>& values,
+           const std::string& preset) {
+          return run::to_toml(make_config(path, toml_fields(values), preset));
         },
         py::arg("config_path"), py::arg("fields"), py::arg("preset"));
   m.def("field_names", &run::field_names);

@@ -8,18 +8,13 @@
 
 #include "common.h"
 #include "dsrl/core/error.h"
+#include "dsrl/core/text.h"
 #include "dsrl/env/rollout.h"
 #include "dsrl/task/registry.h"
 #include "dsrl/task/toml.h"
 
 namespace dsrl::python {
 namespace {
-
-std::string vector_text(const Vector& v) {
-  std::string text = "[";
-  for (Eigen::Index i = 0; i < v.size(); ++i) text += fmt::format("{}{:g}", i ? ", " : "", v[i]);
-  return text + "]";
-}
 
 Vector state_arg(const task::Task& task, py::handle x, const char* what) {
   return to_vector(x, what, task.state_dim());

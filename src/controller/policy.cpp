@@ -9,6 +9,7 @@
 #include <nlohmann/json.hpp>
 
 #include "dsrl/core/error.h"
+#include "dsrl/core/text.h"
 
 namespace dsrl::controller {
 
@@ -232,11 +233,7 @@ PolicyMetadata parse_metadata_properties(
   m.observation = get("dsrl.observation");
   env::parse_observation_kind(m.observation);
   const std::string& inputs = get("dsrl.inputs");
-  for (std::size_t begin = 0; begin <= inputs.size();) {
-    const std::size_t end = std::min(inputs.find(',', begin), inputs.size());
-    m.inputs.push_back(parse_input_name(std::string_view(inputs).substr(begin, end - begin)));
-    begin = end + 1;
-  }
+  for (std::string_view name : split(inputs)) m.inputs.push_back(parse_input_name(name));
   m.dt = to_double("dsrl.dt");
   m.deadline = static_cast<int>(to_double("dsrl.deadline"));
   m.action_low = to_vector("dsrl.action_low");

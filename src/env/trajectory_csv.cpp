@@ -10,6 +10,7 @@
 
 #include "dsrl/core/archive.h"
 #include "dsrl/core/error.h"
+#include "dsrl/core/text.h"
 #include "dsrl/task/toml.h"
 
 namespace dsrl::env {
@@ -122,24 +123,16 @@ TrajectoryFile read_trajectories_csv(const std::string& path) {
   }
   TrajectoryFile file{std::move(*task), {}, {}};
   const std::size_t columns = static_cast<std::size_t>(2 + n + m + 4);
-  std::vector<std::string> fields;
   bool open = false;  // the last trajectory still takes actions
   while (std::getline(in, line)) {
     ++number_of_line;
     if (line.empty()) continue;
-    fields.clear();
-    std::size_t begin = 0;
-    while (true) {
-      const std::size_t comma = line.find(',', begin);
-      fields.push_back(line.substr(begin, comma - begin));
-      if (comma == std::string::npos) break;
-      begin = comma + 1;
-    }
+    const std::vector<std::string_view> fields = split(line);
     if (fields.size() != columns) {
       throw fail(number_of_line, fmt::format("{} fields, expected {}", fields.size(), columns));
     }
     auto to_double = [&](std::size_t c) {
-      const std::string& f = fields[c];
+      const std::string f(fields[c]);
       char* end = nullptr;
       const double x = std::strtod(f.c_str(), &end);
       if (f.empty() || end != f.c_str() + f.size()) {

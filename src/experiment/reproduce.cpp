@@ -4,12 +4,14 @@
 #include <fmt/ranges.h>
 
 #include <algorithm>
+#include <cmath>
 #include <chrono>
 #include <filesystem>
 #include <nlohmann/json.hpp>
 
 #include "dsrl/core/error.h"
 #include "dsrl/core/output_directory.h"
+#include "dsrl/core/text.h"
 #include "dsrl/reward/reward.h"
 #include "dsrl/experiment/jobs.h"
 #include "dsrl/experiment/plot.h"
@@ -162,11 +164,25 @@ std::string output_stem(const ReproduceOptions& o) {
   return o.table == 0 ? "compare" : fmt::format("table{}", o.table);
 }
 
+TableFiles table_files(const ReproduceOptions& o) {
+  const std::string base = fmt::format("{}/{}", o.out, output_stem(o));
+  return {fmt::format("{}/manifest.jsonl", o.out), base + ".md", base + ".csv", base + ".json"};
+}
+
+std::vector<int> parse_deadline_list(std::string_view text) {
+  std::vector<int> deadlines;
+  for (double d : parse_number_list(text, "--deadlines")) {
+    require(d == std::floor(d) && d >= 1 && d < 1e6, "--deadlines: {} is not a whole number >= 1", d);
+    deadlines.push_back(static_cast<int>(d));
+  }
+  return deadlines;
+}
+
 ReproduceResult reproduce_table(const ReproduceOptions& o) {
   check_options(o);
   const auto start = Clock::now();
   const char* command = o.table == 0 ? "compare" : "reproduce";
-  const bool is_sweep = std::filesystem::is_regular_file(std::filesystem::path(o.out) / "manifest.jsonl");
+  const bool is_sweep = std::filesystem::is_regular_file(table_files(o).manifest);
   // Replaced at once: the new output shows at OUT as it is made.
   OutputDirectory out = OutputDirectory::open(
       o.out, o.overwrite ? EarlierOutput::replace : is_sweep ? EarlierOutput::keep : EarlierOutput::refuse,
@@ -241,16 +257,11 @@ ReproduceResult reproduce_table(const ReproduceOptions& o) {
         return fmt::format("{} T={} {} seed {}: {}: {}", cell.task, cell.deadline, cell.reward,
                            row.seed, to_string(out.action), out.error);
       const CollectedRun r = collect_run(sweep, i);
-      row.ds_rate = r.ds_rate;
-      row.ci95 = r.ci95;
-      row.reach_rate = r.reach_rate;
-      row.collision_rate = r.collision_rate;
-      row.miss_rate = r.miss_rate;
-      row.failure_rate = r.failure_rate;
+      row.rates = r.rates;
       row.train_seconds = r.train_seconds;
       row.reused = out.action == EntryAction::skipped;
       return fmt::format("{} T={} {} seed {}: ds {:.3f}{} ({:.0f} s)", cell.task, cell.deadline,
-                         cell.reward, row.seed, row.ds_rate, row.reused ? " (reused)" : "",
+                         cell.reward, row.seed, row.rates.ds_rate, row.reused ? " (reused)" : "",
                          row.train_seconds);
     });
   }

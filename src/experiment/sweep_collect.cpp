@@ -55,15 +55,7 @@ CollectedRun collect_run(const Sweep& sweep, std::size_t index) {
   r.name = e.name;
   r.dir = "runs/" + e.name;
   r.config = e.config;
-  r.ds_rate = number(record, "ds_rate", source);
-  const auto ci = record.find("ci95");
-  if (ci == record.end() || !ci->is_array() || ci->size() != 2)
-    throw ParseError(fmt::format("{}: 'ci95' must be [lo, hi]", source));
-  r.ci95 = {(*ci)[0].get<double>(), (*ci)[1].get<double>()};
-  r.reach_rate = number(record, "reach_rate", source);
-  r.collision_rate = number(record, "collision_rate", source);
-  r.miss_rate = number(record, "miss_rate", source);
-  r.failure_rate = number(record, "failure_rate", source);
+  r.rates = eval::read_rates(record, source);
   r.mean_return = number(record, "mean_return", source);
   r.points = static_cast<int>(number(record, "points", source));
   r.steps = static_cast<std::int64_t>(number(record, "step", source));
@@ -109,22 +101,19 @@ nlohmann::ordered_json to_json(const Collection& c) {
   j["entries"] = c.entries;
   j["varying"] = c.varying;
   j["runs"] = nlohmann::ordered_json::array();
-  for (const CollectedRun& r : c.runs)
-    j["runs"].push_back({{"index", r.index},
-                         {"name", r.name},
-                         {"dir", r.dir},
-                         {"config", config_to_json(r.config)},
-                         {"ds_rate", r.ds_rate},
-                         {"ci95", {r.ci95.lo, r.ci95.hi}},
-                         {"reach_rate", r.reach_rate},
-                         {"collision_rate", r.collision_rate},
-                         {"miss_rate", r.miss_rate},
-                         {"failure_rate", r.failure_rate},
-                         {"mean_return", r.mean_return},
-                         {"points", r.points},
-                         {"steps", r.steps},
-                         {"episodes", r.episodes},
-                         {"train_seconds", r.train_seconds}});
+  for (const CollectedRun& r : c.runs) {
+    nlohmann::ordered_json run = {{"index", r.index},
+                                  {"name", r.name},
+                                  {"dir", r.dir},
+                                  {"config", config_to_json(r.config)}};
+    eval::add_rates(r.rates, run);
+    run["mean_return"] = r.mean_return;
+    run["points"] = r.points;
+    run["steps"] = r.steps;
+    run["episodes"] = r.episodes;
+    run["train_seconds"] = r.train_seconds;
+    j["runs"].push_back(std::move(run));
+  }
   j["missing"] = nlohmann::ordered_json::array();
   for (const EntryStatus& m : c.missing) {
     nlohmann::ordered_json item = {{"index", m.index},
@@ -153,8 +142,9 @@ std::string collection_csv(const Collection& c) {
       csv.push_back(',');
       csv += csv_cell(config.contains(f) ? value_text(config[f]) : "");
     }
-    csv += fmt::format(",{},{},{},{},{},{},{},{},{},{},{},{:.3f}\n", r.ds_rate, r.ci95.lo,
-                       r.ci95.hi, r.reach_rate, r.collision_rate, r.miss_rate, r.failure_rate,
+    csv += fmt::format(",{},{},{},{},{},{},{},{},{},{},{},{:.3f}\n", r.rates.ds_rate, r.rates.ci95.lo,
+                       r.rates.ci95.hi, r.rates.reach_rate, r.rates.collision_rate, r.rates.miss_rate,
+                       r.rates.failure_rate,
                        r.mean_return, r.points, r.steps, r.episodes, r.train_seconds);
   }
   return csv;
@@ -189,21 +179,18 @@ std::string collection_markdown(const Collection& c) {
   for (std::size_t i = 0; i < keys.size() + 5; ++i) md << "---|";
   md << '\n';
   for (const Group& g : groups) {
-    double mean = 0, lo = 1, hi = 0, ci_lo = 0, ci_hi = 0, seconds = 0;
+    eval::RateSpread spread;
+    double seconds = 0;
     for (const CollectedRun* r : g.runs) {
-      mean += r->ds_rate;
-      lo = std::min(lo, r->ds_rate);
-      hi = std::max(hi, r->ds_rate);
-      ci_lo += r->ci95.lo;
-      ci_hi += r->ci95.hi;
+      spread.add(r->rates);
       seconds += r->train_seconds;
     }
     const double n = static_cast<double>(g.runs.size());
     md << '|';
     for (const std::string& v : g.values) md << ' ' << v << " |";
-    md << fmt::format(" {} | {} | {}–{} | [{}, {}] | {:.0f} |\n", g.runs.size(), percent(mean / n),
-                      percent(lo), percent(hi), percent(ci_lo / n), percent(ci_hi / n),
-                      seconds / n);
+    md << fmt::format(" {} | {} | {}–{} | [{}, {}] | {:.0f} |\n", g.runs.size(), percent(spread.mean()),
+                      percent(spread.min), percent(spread.max), percent(spread.ci_lo()),
+                      percent(spread.ci_hi()), seconds / n);
   }
   if (!c.missing.empty()) {
     md << fmt::format("\nMissing ({}):\n\n", c.missing.size());

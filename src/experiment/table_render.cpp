@@ -18,28 +18,18 @@ namespace {
 std::string percent(double rate) { return fmt::format("{:.1f}", 100.0 * rate); }
 
 struct CellSummary {
-  double mean = 0.0, min = 1.0, max = 0.0, ci_lo = 0.0, ci_hi = 0.0, seconds = 0.0;
-  int count = 0;
+  eval::RateSpread rates;
+  double seconds = 0.0;
 };
 
 std::map<std::string, CellSummary> summarise(const ReproduceResult& result) {
   std::map<std::string, CellSummary> out;
   for (const RunRow& r : result.rows) {
     CellSummary& s = out[fmt::format("{}|{}|{}", r.cell.kind, r.cell.deadline, r.cell.reward)];
-    ++s.count;
-    s.mean += r.ds_rate;
-    s.min = std::min(s.min, r.ds_rate);
-    s.max = std::max(s.max, r.ds_rate);
-    s.ci_lo += r.ci95.lo;
-    s.ci_hi += r.ci95.hi;
+    s.rates.add(r.rates);
     s.seconds += r.train_seconds;
   }
-  for (auto& [key, s] : out) {
-    s.mean /= s.count;
-    s.ci_lo /= s.count;
-    s.ci_hi /= s.count;
-    s.seconds /= s.count;
-  }
+  for (auto& [key, s] : out) s.seconds /= s.rates.count;
   return out;
 }
 
@@ -55,17 +45,13 @@ nlohmann::json to_json(const ReproduceResult& result, const ReproduceOptions& o)
                          {"reward", r.cell.reward},
                          {"obs", r.cell.observation},
                          {"seed", r.seed},
-                         {"ds_rate", r.ds_rate},
-                         {"ci95", {r.ci95.lo, r.ci95.hi}},
-                         {"reach_rate", r.reach_rate},
-                         {"collision_rate", r.collision_rate},
-                         {"miss_rate", r.miss_rate},
-                         {"failure_rate", r.failure_rate},
                          {"train_seconds", r.train_seconds},
                          {"paper", r.cell.paper_percent
                                        ? nlohmann::json(*r.cell.paper_percent / 100.0)
                                        : nlohmann::json(nullptr)},
                          {"dir", r.dir}});
+  for (std::size_t k = 0; k < result.rows.size(); ++k)
+    eval::add_rates(result.rows[k].rates, j["rows"][k]);
   j["optimal"] = nlohmann::json::array();
   for (const OptimalRow& r : result.optimal)
     j["optimal"].push_back({{"task", r.task},
@@ -147,7 +133,8 @@ std::string table_markdown(int table, const ReproduceOptions& o, const Reproduce
     for (int deadline : deadlines) {
       for (const std::string& reward : rewards) {
         const auto it = cells.find(fmt::format("{}|{}|{}", kind, deadline, reward));
-        ours += it == cells.end() ? " – |" : fmt::format(" {} |", percent(it->second.mean));
+        ours += it == cells.end() ? " – |"
+                                  : fmt::format(" {} |", percent(it->second.rates.mean()));
         const auto p = paper(kind, deadline, reward);
         theirs += p ? fmt::format(" {:.1f} |", *p) : " – |";
       }
@@ -183,8 +170,9 @@ std::string table_markdown(int table, const ReproduceOptions& o, const Reproduce
         const std::string paper_cell =
             table == 0 ? "" : (p ? fmt::format(" {:.1f} |", *p) : " – |");
         md << fmt::format("| {} | {} | {} | {} | {} | {}–{} | [{}, {}] |{} {} | {:.0f} |\n", kind,
-                          deadline, reward, obs, percent(s.mean), percent(s.min), percent(s.max),
-                          percent(s.ci_lo), percent(s.ci_hi), paper_cell, bracket, s.seconds);
+                          deadline, reward, obs, percent(s.rates.mean()), percent(s.rates.min),
+                          percent(s.rates.max), percent(s.rates.ci_lo()), percent(s.rates.ci_hi()),
+                          paper_cell, bracket, s.seconds);
       }
     }
   }
@@ -203,19 +191,19 @@ std::string table_markdown(int table, const ReproduceOptions& o, const Reproduce
 }
 
 void write_table_files(const ReproduceOptions& o, const ReproduceResult& result) {
-  const std::string base = fmt::format("{}/{}", o.out, output_stem(o));
-  write_file_atomically(base + ".md", table_markdown(o.table, o, result));
+  const TableFiles files = table_files(o);
+  write_file_atomically(files.markdown, table_markdown(o.table, o, result));
   std::string csv =
       "task,kind,deadline,reward,obs,seed,ds_rate,ci95_lo,ci95_hi,reach_rate,collision_rate,"
       "miss_rate,failure_rate,train_seconds,paper_percent\n";
   for (const RunRow& r : result.rows)
     csv += fmt::format("{},{},{},{},{},{},{},{},{},{},{},{},{},{:.1f},{}\n", r.cell.task,
                        r.cell.kind, r.cell.deadline, r.cell.reward, r.cell.observation, r.seed,
-                       r.ds_rate, r.ci95.lo, r.ci95.hi, r.reach_rate, r.collision_rate,
-                       r.miss_rate, r.failure_rate, r.train_seconds,
+                       r.rates.ds_rate, r.rates.ci95.lo, r.rates.ci95.hi, r.rates.reach_rate,
+                       r.rates.collision_rate, r.rates.miss_rate, r.rates.failure_rate, r.train_seconds,
                        r.cell.paper_percent ? fmt::format("{}", *r.cell.paper_percent) : "");
-  write_file_atomically(base + ".csv", csv);
-  write_file_atomically(base + ".json", to_json(result, o).dump(2) + "\n");
+  write_file_atomically(files.csv, csv);
+  write_file_atomically(files.json, to_json(result, o).dump(2) + "\n");
 }
 
 }  // namespace dsrl::experiment

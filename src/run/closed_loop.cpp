@@ -11,6 +11,8 @@
 #include "dsrl/controller/onnx.h"
 #include "dsrl/controller/policy.h"
 #include "dsrl/core/error.h"
+#include "dsrl/core/text.h"
+#include "dsrl/agent/sac_learner.h"
 #include "dsrl/run/evaluate.h"
 #include "dsrl/task/registry.h"
 
@@ -26,14 +28,23 @@ Controller open_run_controller(const ControllerSpec& spec) {
   LoadedRun run = open_run(spec.run, spec.task, spec.deadline, spec.clip);
   std::string description = fmt::format("run {} ({}, reward {}, {} observations)", spec.run,
                                         run.policy.algorithm, run.config.reward, run.config.obs);
-  return Controller{std::move(run.env), std::move(run.policy.factory), spec.run, run.policy.algorithm,
-                    std::move(description), std::move(run.notes)};
+  Controller c{std::move(run.env), std::move(run.policy.factory), spec.run, run.policy.algorithm,
+               std::move(description), std::move(run.notes), std::nullopt, {}};
+  if (run.policy.sac) {
+    try {
+      c.network = controller::export_sac_policy(run.policy.sac->actor, c.env).network;
+    } catch (const InvalidArgument& e) {
+      c.no_network_reason = e.what();
+    }
+  } else {
+    c.no_network_reason = fmt::format("its policy is {} (discrete actions), not a network",
+                                      run.policy.algorithm);
+  }
+  return c;
 }
 
 std::string numbers(const Vector& v) {
-  std::vector<std::string> items;
-  for (Eigen::Index i = 0; i < v.size(); ++i) items.push_back(fmt::format("{}", v[i]));
-  return fmt::format("[{}]", fmt::join(items, ", "));
+  return vector_text(v, [](double x) { return fmt::format("{}", x); });
 }
 
 Controller open_onnx_controller(const ControllerSpec& spec) {
@@ -78,14 +89,16 @@ Controller open_onnx_controller(const ControllerSpec& spec) {
             "has dt = {} s",
             file, meta->dt, task.name(), task.dt());
   } else {
-    config.observation = env::parse_observation_kind(spec.observation.value_or("plain"));
+    config.observation = env::parse_observation_kind(spec.observation.value_or(
+        controller::observation_without_metadata(imported.network.input_size(), task)));
     config.reward = reward::parse_reward_kind(spec.reward.value_or("ds"));
     config.deadline = spec.deadline;
     if (spec.observation) origin = "--obs";
   }
   env::Env env(std::move(task), config);
   auto network = std::make_shared<const controller::Network>(std::move(imported.network));
-  env::PolicyFactory policy = controller::network_policy(network, env, file);
+  env::PolicyFactory policy = controller::network_policy(network, env, file, spec.precision);
+  std::optional<controller::Network> copy = *network;
   std::vector<std::string> notes;
   if (meta) {
     const controller::PolicyMetadata here = controller::policy_metadata(env);
@@ -108,16 +121,32 @@ Controller open_onnx_controller(const ControllerSpec& spec) {
   }
   std::string description = fmt::format("controller {} ({} observations, from {})", file,
                                         env::to_string(config.observation), origin);
-  return Controller{std::move(env), std::move(policy), file, "onnx", std::move(description),
-                    std::move(notes)};
+  return Controller{std::move(env),   std::move(policy), file, "onnx", std::move(description),
+                    std::move(notes), std::move(copy),   {}};
+}
+
+Controller open_policy_controller(const ControllerSpec& spec) {
+  require(static_cast<bool>(spec.policy), "give a run directory or an ONNX controller, not neither");
+  require(spec.task.has_value(), "{} needs the task it acts on", spec.policy_name);
+  env::EnvConfig config;
+  config.observation = env::parse_observation_kind(spec.observation.value_or(RunConfig{}.obs));
+  config.reward = reward::parse_reward_kind(spec.reward.value_or(RunConfig{}.reward));
+  config.reward_parameters = spec.reward_parameters;
+  config.deadline = spec.deadline;
+  config.clip_actions = spec.clip;
+  env::Env env(task::load_task(*spec.task), config);
+  return Controller{std::move(env), spec.policy, spec.policy_name, spec.policy_name, spec.policy_name,
+                    {}, std::nullopt, fmt::format("{} is not a network", spec.policy_name)};
 }
 
 }  // namespace
 
 Controller open_controller(const ControllerSpec& spec) {
-  require(spec.run.empty() != spec.onnx.empty(),
-          "give a run directory or an ONNX controller, not {}", spec.run.empty() ? "neither" : "both");
-  return spec.run.empty() ? open_onnx_controller(spec) : open_run_controller(spec);
+  require(spec.run.empty() || spec.onnx.empty(),
+          "give a run directory or an ONNX controller, not both");
+  if (!spec.run.empty()) return open_run_controller(spec);
+  if (!spec.onnx.empty()) return open_onnx_controller(spec);
+  return open_policy_controller(spec);
 }
 
 ControllerEvaluation evaluate_controller(const Controller& controller,
@@ -148,10 +177,7 @@ std::vector<int> select_states(std::string_view which,
         out.push_back(i);
     return out;
   }
-  std::size_t begin = 0;
-  while (begin <= which.size()) {
-    const std::size_t end = std::min(which.find(',', begin), which.size());
-    const std::string_view item = which.substr(begin, end - begin);
+  for (const std::string_view item : split(which)) {
     int index = -1;
     const auto [ptr, ec] = std::from_chars(item.data(), item.data() + item.size(), index);
     require(!item.empty() && ec == std::errc() && ptr == item.data() + item.size(),
@@ -160,7 +186,6 @@ std::vector<int> select_states(std::string_view which,
     require(index >= 0 && index < count, "states: index {} is out of range 0..{} (the evaluation's "
             "states)", index, count - 1);
     out.push_back(index);
-    begin = end + 1;
   }
   return out;
 }

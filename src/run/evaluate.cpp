@@ -4,6 +4,7 @@
 #include <fmt/ranges.h>
 
 #include "dsrl/core/error.h"
+#include "dsrl/eval/record.h"
 #include "dsrl/task/toml.h"
 
 namespace dsrl::run {
@@ -89,20 +90,16 @@ LoadedRun open_run(const std::string& dir_path, const std::optional<std::string>
 }
 
 nlohmann::json to_json(const eval::EvaluationResult& r, const eval::EvaluationConfig& config) {
-  return {{"ds_rate", r.ds_rate},
-          {"ci95", {r.ci.lo, r.ci.hi}},
-          {"interval", eval::to_string(config.interval)},
+  nlohmann::json record = {{"interval", eval::to_string(config.interval)},
           {"confidence", config.confidence},
           {"points", r.points},
           {"deadline", r.deadline},
           {"seed", config.seed},
-          {"reach_rate", r.reach_rate},
-          {"collision_rate", r.collision_rate},
-          {"miss_rate", r.miss_rate},
-          {"failure_rate", r.failure_rate},
           {"mean_reach_step",
            r.mean_reach_step ? nlohmann::json(*r.mean_reach_step) : nlohmann::json(nullptr)},
           {"mean_return", r.mean_return}};
+  eval::add_rates(eval::rates_of(r), record);
+  return record;
 }
 
 RunEvaluation evaluate_run(const std::string& dir, const eval::EvaluationConfig& config,

@@ -10,6 +10,7 @@
 
 #include "dsrl/core/archive.h"
 #include "dsrl/core/error.h"
+#include "dsrl/core/text.h"
 
 namespace dsrl::run {
 
@@ -21,18 +22,6 @@ std::string number_text(double v) {
   if (std::isnan(v)) return "nan";
   if (v == std::floor(v) && std::abs(v) < 0x1p53) return fmt::format("{}", static_cast<std::int64_t>(v));
   return fmt::format("{:.9g}", v);
-}
-
-std::vector<std::string> split(std::string_view line) {
-  std::vector<std::string> fields;
-  std::size_t start = 0;
-  while (true) {
-    const std::size_t comma = line.find(',', start);
-    fields.emplace_back(line.substr(start, comma == std::string_view::npos ? comma : comma - start));
-    if (comma == std::string_view::npos) break;
-    start = comma + 1;
-  }
-  return fields;
 }
 
 double parse_number(std::string_view text, const std::string& source, std::size_t line) {
@@ -140,11 +129,11 @@ ProgressTable parse_progress(std::string_view text, const std::string& source) {
     start = end + 1;
     ++line_number;
     if (line.empty()) continue;
-    std::vector<std::string> fields = split(line);
+    const std::vector<std::string_view> fields = split(line);
     if (table.columns.empty()) {
-      for (const std::string& f : fields)
+      for (const std::string_view f : fields)
         if (f.empty()) throw ParseError(fmt::format("{}:1: an empty column name", source), 1);
-      table.columns = std::move(fields);
+      table.columns.assign(fields.begin(), fields.end());
       continue;
     }
     if (fields.size() != table.columns.size())
@@ -153,7 +142,7 @@ ProgressTable parse_progress(std::string_view text, const std::string& source) {
                        static_cast<int>(line_number));
     std::vector<double> row;
     row.reserve(fields.size());
-    for (const std::string& f : fields) row.push_back(parse_number(f, source, line_number));
+    for (const std::string_view f : fields) row.push_back(parse_number(f, source, line_number));
     table.rows.push_back(std::move(row));
   }
   if (table.columns.empty()) throw ParseError(fmt::format("{}: empty progress log", source));

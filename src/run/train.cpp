@@ -289,4 +289,27 @@ TrainSummary train(const RunConfig& given, const RunDirectory& dir, const TrainO
   return s;
 }
 
+nlohmann::json to_json(const TrainSummary& s) {
+  nlohmann::json j = {{"agent", s.algorithm},
+                      {"unit", s.unit},
+                      {"steps", s.steps},
+                      {"episodes", s.episodes},
+                      {"wall_s", s.wall_s},
+                      {"eval_s", s.eval_s},
+                      {"checkpoint_s", s.checkpoint_s},
+                      {"checkpoints", s.checkpoints},
+                      {"steps_per_s", s.steps_per_s},
+                      {"train_steps_per_s", s.train_steps_per_s},
+                      {"final_ds_rate", s.final_ds_rate},
+                      {"final_eval_return", s.final_eval_return},
+                      {"peak_ds_rate", s.peak_ds_rate},
+                      {"peak_at", s.peak_at},
+                      {"guide_points", s.guide_points},
+                      {"guide_s", s.guide_s}};
+  for (const auto& [name, value] : s.metrics) j[name] = value;
+  if (!s.assumptions.empty()) j["assumptions"] = s.assumptions;
+  if (!s.notes.empty()) j["notes"] = s.notes;
+  return j;
+}
+
 }  // namespace dsrl::run

@@ -337,27 +337,25 @@ class Parser {
   }
 
   Item parse_or() {
-    const int begin = tok().pos;
-    Item first = parse_and();
-    if (!at_or()) return first;
-    std::vector<Formula> operands{need_formula(first)};
-    while (at_or()) {
-      advance();
-      operands.push_back(need_formula(parse_and()));
-    }
-    return make_formula(build(begin, [&] { return Formula::disjunction(std::move(operands)); }), begin);
+    return parse_associative(&Parser::at_or, &Parser::parse_and, &Formula::disjunction);
   }
 
   Item parse_and() {
+    return parse_associative(&Parser::at_and, &Parser::parse_until, &Formula::conjunction);
+  }
+
+  // One level of an associative operator: operands from `next`, joined while `at_operator`.
+  Item parse_associative(bool (Parser::*at_operator)() const, Item (Parser::*next)(),
+                         Formula (*combine)(std::vector<Formula>)) {
     const int begin = tok().pos;
-    Item first = parse_until();
-    if (!at_and()) return first;
+    Item first = (this->*next)();
+    if (!(this->*at_operator)()) return first;
     std::vector<Formula> operands{need_formula(first)};
-    while (at_and()) {
+    while ((this->*at_operator)()) {
       advance();
-      operands.push_back(need_formula(parse_until()));
+      operands.push_back(need_formula((this->*next)()));
     }
-    return make_formula(build(begin, [&] { return Formula::conjunction(std::move(operands)); }), begin);
+    return make_formula(build(begin, [&] { return combine(std::move(operands)); }), begin);
   }
 
   Item parse_until() {

@@ -7,6 +7,7 @@
 
 #include "dsrl/core/archive.h"
 #include "dsrl/core/error.h"
+#include "dsrl/core/text.h"
 #include "dsrl/spec/parser.h"
 
 namespace dsrl::spec {
@@ -20,15 +21,9 @@ std::string_view trim(std::string_view s) {
 }
 
 std::vector<std::string_view> split(std::string_view line) {
-  std::vector<std::string_view> fields;
-  std::size_t start = 0;
-  while (true) {
-    const std::size_t comma = line.find(',', start);
-    fields.push_back(trim(line.substr(start, comma == std::string_view::npos ? std::string_view::npos
-                                                                               : comma - start)));
-    if (comma == std::string_view::npos) return fields;
-    start = comma + 1;
-  }
+  std::vector<std::string_view> fields = dsrl::split(line);
+  for (std::string_view& field : fields) field = trim(field);
+  return fields;
 }
 
 std::string shown(std::string_view field) {

@@ -15,6 +15,7 @@
 #include <toml++/toml.h>
 
 #include "dsrl/core/archive.h"
+#include "dsrl/core/text.h"
 #include "dsrl/core/error.h"
 #include "dsrl/core/toml.h"
 
@@ -309,15 +310,12 @@ std::unique_ptr<plant::Plant> read_plant(const Reader& in, const toml::table& pl
 // integer 0, so the sign would not survive a round trip anyway (found by fuzzing).
 std::string number_text(double value) { return fmt::format("{}", value == 0.0 ? 0.0 : value); }
 
-std::string vector_text(const Vector& x) {
-  std::vector<std::string> items;
-  for (Eigen::Index i = 0; i < x.size(); ++i) items.push_back(number_text(x[i]));
-  return fmt::format("[{}]", fmt::join(items, ", "));
-}
+// Exact: the text reads back to the same numbers.
+std::string toml_vector(const Vector& x) { return vector_text(x, number_text); }
 
 std::string matrix_text(const Matrix& m) {
   std::vector<std::string> rows;
-  for (Eigen::Index r = 0; r < m.rows(); ++r) rows.push_back(vector_text(m.row(r).transpose()));
+  for (Eigen::Index r = 0; r < m.rows(); ++r) rows.push_back(toml_vector(m.row(r).transpose()));
   return fmt::format("[{}]", fmt::join(rows, ", "));
 }
 
@@ -327,28 +325,28 @@ void write_member(std::ostringstream& out, std::string_view header, const Region
   out << "\n" << header << "\n";
   switch (set.kind()) {
     case Region::Kind::ball:
-      out << "center = " << vector_text(set.ball().center()) << "\n";
+      out << "center = " << toml_vector(set.ball().center()) << "\n";
       out << "radius = " << number_text(set.ball().radius()) << "\n";
       return;
     case Region::Kind::box:
-      out << "low = " << vector_text(set.box().low()) << "\n";
-      out << "high = " << vector_text(set.box().high()) << "\n";
+      out << "low = " << toml_vector(set.box().low()) << "\n";
+      out << "high = " << toml_vector(set.box().high()) << "\n";
       return;
     case Region::Kind::half_space:
-      out << "a = " << vector_text(set.half_space().a()) << "\n";
+      out << "a = " << toml_vector(set.half_space().a()) << "\n";
       out << "b = " << number_text(set.half_space().b()) << "\n";
       return;
     case Region::Kind::coordinate_ball: {
       std::vector<int> dims;
       for (int i : set.coordinate_ball().dims()) dims.push_back(i + 1);
       out << "dims = [" << fmt::format("{}", fmt::join(dims, ", ")) << "]\n";
-      out << "center = " << vector_text(set.coordinate_ball().center()) << "\n";
+      out << "center = " << toml_vector(set.coordinate_ball().center()) << "\n";
       out << "radius = " << number_text(set.coordinate_ball().radius()) << "\n";
       return;
     }
     case Region::Kind::polytope:
       out << "A = " << matrix_text(set.polytope().A()) << "\n";
-      out << "b = " << vector_text(set.polytope().b()) << "\n";
+      out << "b = " << toml_vector(set.polytope().b()) << "\n";
       return;
     case Region::Kind::expression: out << "expr = " << toml_string(set.expression().text()) << "\n"; return;
     case Region::Kind::set_union: break;
@@ -503,23 +501,23 @@ std::string task_to_toml(const Task& task) {
   out << "\n[actions]\n";
   if (task.actions().is_discrete()) {
     std::vector<std::string> items;
-    for (const Vector& a : task.actions().actions()) items.push_back(vector_text(a));
+    for (const Vector& a : task.actions().actions()) items.push_back(toml_vector(a));
     out << "set = [" << fmt::format("{}", fmt::join(items, ", ")) << "]\n";
   } else {
-    out << "low = " << vector_text(task.actions().bounds().low()) << "\n";
-    out << "high = " << vector_text(task.actions().bounds().high()) << "\n";
+    out << "low = " << toml_vector(task.actions().bounds().low()) << "\n";
+    out << "high = " << toml_vector(task.actions().bounds().high()) << "\n";
   }
   out << "\n[initial]\n";
-  out << "low = " << vector_text(task.initial().low()) << "\n";
-  out << "high = " << vector_text(task.initial().high()) << "\n";
+  out << "low = " << toml_vector(task.initial().low()) << "\n";
+  out << "high = " << toml_vector(task.initial().high()) << "\n";
   for (const Region& member : task.target().members()) {
     write_member(out, task.target().is_union() ? "[[target]]" : "[target]", member);
   }
   for (const Region& set : task.unsafe()) write_member(out, "[[unsafe]]", set);
   if (task.state_limit()) {
     out << "\n[limits]\n";
-    out << "low = " << vector_text(task.state_limit()->low()) << "\n";
-    out << "high = " << vector_text(task.state_limit()->high()) << "\n";
+    out << "low = " << toml_vector(task.state_limit()->low()) << "\n";
+    out << "high = " << toml_vector(task.state_limit()->high()) << "\n";
   }
   const ObservationFeatures& features = task.features();
   if (!features.angles.empty() || !features.scale) {

@@ -1,4 +1,4 @@
-// dsrl train --agent dgpq on discrete-action tasks (issue 6, item 4).
+// dsrl train --agent dgpq on discrete-action tasks.
 
 #include <gtest/gtest.h>
 

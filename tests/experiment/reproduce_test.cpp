@@ -101,5 +101,30 @@ TEST(Reproduce, RejectsBadOptions) {
   EXPECT_THROW(reproduce_table(o), InvalidArgument);
 }
 
+TEST(Reproduce, DeadlineListsAreWholeNumbersFromOne) {
+  EXPECT_EQ(parse_deadline_list("15, 20,30"), (std::vector<int>{15, 20, 30}));
+  for (const char* bad : {"0", "-5", "1.5", "15,,20", "x"}) {
+    try {
+      parse_deadline_list(bad);
+      ADD_FAILURE() << "accepted '" << bad << "'";
+    } catch (const InvalidArgument& e) {
+      EXPECT_EQ(std::string(e.what()).rfind("--deadlines: ", 0), 0u) << e.what();
+    }
+  }
+}
+
+TEST(Reproduce, OutputFilesAreNamedByTheTable) {
+  ReproduceOptions o;
+  o.out = "out";
+  o.table = 2;
+  const TableFiles two = table_files(o);
+  EXPECT_EQ(two.manifest, "out/manifest.jsonl");
+  EXPECT_EQ(two.markdown, "out/table2.md");
+  EXPECT_EQ(two.csv, "out/table2.csv");
+  EXPECT_EQ(two.json, "out/table2.json");
+  o.table = 0;
+  EXPECT_EQ(table_files(o).markdown, "out/compare.md");
+}
+
 }  // namespace
 }  // namespace dsrl::experiment

@@ -224,7 +224,7 @@ TEST(Worker, TrainsEvaluatesThenSkips) {
   EXPECT_EQ(record.at("points"), 20);
   EXPECT_EQ(record.at("seed"), 7);
   EXPECT_EQ(record.at("step"), 200);
-  EXPECT_DOUBLE_EQ(first.ds_rate, record.at("ds_rate").get<double>());
+  EXPECT_DOUBLE_EQ(first.rates.ds_rate, record.at("ds_rate").get<double>());
   EXPECT_TRUE(check_done(s, 0).done);
   EXPECT_EQ(entry_status(s, 0).state, EntryState::done);
   const std::string eval_before = read_text_file(s.run_dir(0) + "/eval.json");
@@ -423,7 +423,7 @@ TEST(Collect, FinishedRunsAndTheMissingOnes) {
   EXPECT_EQ(c.runs[0].steps, 200);
   EXPECT_GT(c.runs[0].train_seconds, 0.0);
   const nlohmann::json record = run::RunDirectory(s.run_dir(3)).read_eval();
-  EXPECT_DOUBLE_EQ(c.runs[1].ds_rate, record.at("ds_rate").get<double>());
+  EXPECT_DOUBLE_EQ(c.runs[1].rates.ds_rate, record.at("ds_rate").get<double>());
   ASSERT_EQ(c.missing.size(), 2u);
   EXPECT_EQ(c.missing[0].index, 1u);
   EXPECT_EQ(c.missing[1].index, 2u);

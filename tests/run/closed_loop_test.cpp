@@ -14,9 +14,11 @@
 #include "dsrl/controller/policy.h"
 #include "dsrl/core/archive.h"
 #include "dsrl/core/error.h"
+#include "dsrl/env/policy.h"
 #include "dsrl/run/evaluate.h"
 #include "dsrl/run/export.h"
 #include "dsrl/run/train.h"
+#include "dsrl/task/registry.h"
 #include "support/scratch.h"
 
 namespace dsrl::run {
@@ -298,6 +300,37 @@ TEST(OpenRun, ATaskThatObservesOtherAnglesIsRefused) {
   } catch (const InvalidArgument& e) {
     EXPECT_NE(std::string(e.what()).find("angles"), std::string::npos) << e.what();
   }
+}
+
+TEST(OpenController, APolicyObjectGetsItsEnvironment) {
+  int made = 0;
+  const task::Task dcmotor = task::builtin_task("dcmotor");
+  ControllerSpec spec;
+  spec.task = "dcmotor";
+  spec.deadline = 12;
+  spec.observation = "time";
+  spec.reward_parameters.reach_reward = 7.0;
+  spec.policy_name = "policy zero";
+  spec.policy = [&made, &dcmotor]() -> std::unique_ptr<env::Policy> {
+    ++made;
+    return std::make_unique<env::ZeroPolicy>(dcmotor.actions());
+  };
+  const Controller c = open_controller(spec);
+  EXPECT_EQ(c.env.task().name(), "dcmotor");
+  EXPECT_EQ(c.env.deadline(), 12);
+  EXPECT_EQ(c.env.config().observation, env::ObservationKind::time);
+  EXPECT_EQ(c.env.config().reward, reward::parse_reward_kind(RunConfig{}.reward));
+  EXPECT_EQ(c.env.config().reward_parameters.reach_reward, 7.0);
+  EXPECT_EQ(c.description, "policy zero");
+  EXPECT_FALSE(c.network.has_value());
+  EXPECT_EQ(made, 0);
+  EXPECT_NE(c.policy(), nullptr);
+  EXPECT_EQ(made, 1);
+  // Without the observation, train's default.
+  spec.observation.reset();
+  EXPECT_EQ(env::to_string(open_controller(spec).env.config().observation), RunConfig{}.obs);
+  spec.task.reset();
+  EXPECT_THROW(open_controller(spec), InvalidArgument);
 }
 
 }  // namespace

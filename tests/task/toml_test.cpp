@@ -184,7 +184,7 @@ TEST(TaskToml, SyntaxErrorReportsTheLine) {
 }
 
 
-// The mass-spring of issue 16: at rest at x1 = 1 by the deadline, the position never above 1.6.
+// A mass-spring task: at rest at x1 = 1 by the deadline, the position never above 1.6.
 const char* kSpring = R"toml(
 name = "spring"
 dt = 0.1

@@ -32,12 +32,13 @@ TEST(NetworkPolicy, ActsAsTheNetworkOnTheUnscaledState) {
   config.observation = env::ObservationKind::time;
   env::Env env(task::builtin_task("dcmotor"), config);
   const controller::Network net = dcmotor_network(4);
-  NetworkPolicy policy(net, env);
+  const Subject subject = network_subject(net, env);
+  const std::unique_ptr<env::Policy> policy = subject.policy();
   Rng rng(2);
   env.reset(rng);
   Matrix obs(4, 1), act(1, 1);
   obs.col(0) = env.observation();
-  policy.act(obs, act);
+  policy->act(obs, act);
   Vector input(4);
   controller::controller_input(env, input);
   EXPECT_NEAR(act(0, 0), net.evaluate(input)[0], 1e-4);
@@ -67,7 +68,16 @@ TEST(LoadSubject, OnnxControllersWithAndWithoutMetadata) {
   EXPECT_EQ(compact.env.config().observation, env::ObservationKind::rmdp_compact);
   EXPECT_EQ(compact.env.config().reward, reward::RewardKind::ds_pac);
   EXPECT_EQ(compact.env.deadline(), 20);
-  EXPECT_THROW(load_subject({{}, dir + "/compact.onnx", "dcmotor", 15}), InvalidArgument);
+  // As run::open_controller: rmdp-compact acts at another deadline, rmdp (one reward input per
+  // step of its T) does not.
+  EXPECT_EQ(load_subject({{}, dir + "/compact.onnx", "dcmotor", 15}).env.deadline(), 15);
+  env::EnvConfig rmdp_config = config;
+  rmdp_config.observation = env::ObservationKind::rmdp;
+  const env::Env rmdp_env(task::builtin_task("dcmotor"), rmdp_config);
+  controller::write_onnx(dcmotor_network(controller::controller_input_dim(rmdp_env)),
+                         controller::metadata_properties(controller::policy_metadata(rmdp_env)),
+                         dir + "/rmdp.onnx");
+  EXPECT_THROW(load_subject({{}, dir + "/rmdp.onnx", "dcmotor", 15}), InvalidArgument);
   // The policy plays episodes.
   env::Env e = compact.env;
   auto policy = compact.policy();

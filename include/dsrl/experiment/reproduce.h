@@ -16,7 +16,7 @@
 #include <string_view>
 #include <vector>
 
-#include "dsrl/eval/interval.h"
+#include "dsrl/eval/record.h"
 #include "dsrl/eval/optimal.h"
 #include "dsrl/experiment/presets.h"
 #include "dsrl/run/config.h"
@@ -87,9 +87,7 @@ struct RunRow {
   Cell cell;
   std::uint64_t seed = 0;
   std::string dir;  ///< OUT/runs/NAME (NAME: the run's identity hash)
-  double ds_rate = 0.0;
-  eval::Interval ci95;
-  double reach_rate = 0.0, collision_rate = 0.0, miss_rate = 0.0, failure_rate = 0.0;
+  eval::Rates rates;
   double train_seconds = 0.0;
   bool reused = false;  ///< the run was done already (its eval.json found in DIR)
 };
@@ -135,7 +133,18 @@ std::string table_markdown(int table, const ReproduceOptions& options,
 /// The outputs' file stem: "table1", "table2", or "compare" for a comparison.
 std::string output_stem(const ReproduceOptions& options);
 
-/// OUT/STEM.md, .csv and .json (STEM: output_stem).
+/// The files a table's reproduction writes in OUT: the plan, and the table in three forms.
+struct TableFiles {
+  std::string manifest;            ///< OUT/manifest.jsonl
+  std::string markdown, csv, json;  ///< OUT/STEM.md, .csv, .json (STEM: output_stem)
+};
+TableFiles table_files(const ReproduceOptions& options);
+
+/// The deadlines of a comma list "10,20,30", as --deadlines takes them: whole numbers >= 1.
+/// @throws InvalidArgument naming --deadlines and the entry that is not one.
+std::vector<int> parse_deadline_list(std::string_view text);
+
+/// Writes table_files(options)'s markdown, csv and json.
 void write_table_files(const ReproduceOptions& options, const ReproduceResult& result);
 
 }  // namespace dsrl::experiment

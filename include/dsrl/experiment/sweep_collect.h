@@ -8,7 +8,7 @@
 #include <string>
 #include <vector>
 
-#include "dsrl/eval/interval.h"
+#include "dsrl/eval/record.h"
 #include "dsrl/experiment/sweep.h"
 
 namespace dsrl::experiment {
@@ -18,9 +18,7 @@ struct CollectedRun {
   std::string name;
   std::string dir;  ///< runs/NAME, relative to the sweep
   run::RunConfig config;
-  double ds_rate = 0.0;
-  eval::Interval ci95;
-  double reach_rate = 0.0, collision_rate = 0.0, miss_rate = 0.0, failure_rate = 0.0;
+  eval::Rates rates;
   double mean_return = 0.0;
   int points = 0;
   std::int64_t steps = 0, episodes = 0;

@@ -7,8 +7,11 @@
 // An ONNX controller's input is the environment's observation with the state unscaled
 // (controller/policy.h). Which observation that is, and which reward and deadline build it, comes
 // from the dsrl metadata the file carries when dsrl exported it (checked against the task), and
-// otherwise from the spec: plain observations (the state alone, as ARCH-COMP's controllers take
-// it) unless said otherwise.
+// otherwise from the spec: unless said otherwise, plain observations (the state alone, as
+// ARCH-COMP's controllers take it), or time ones for a network with one input more than the states.
+//
+// Everything that puts a controller in a closed loop opens it here: the command line, verify's
+// subjects and Python's load_policy.
 
 #include <nlohmann/json.hpp>
 #include <optional>
@@ -16,6 +19,7 @@
 #include <string_view>
 #include <vector>
 
+#include "dsrl/controller/network_policy.h"
 #include "dsrl/env/env.h"
 #include "dsrl/env/policy.h"
 #include "dsrl/env/rollout.h"
@@ -26,13 +30,23 @@ namespace dsrl::run {
 /// Where a controller comes from, and how it acts.
 struct ControllerSpec {
   std::string run;   ///< a run directory (what dsrl train wrote); or
-  std::string onnx;  ///< an ONNX controller file: exactly one of the two
-  /// With onnx: the task it acts on (required). With run: replaces the run's own task.
+  std::string onnx;  ///< an ONNX controller file: at most one of the two. Neither: `policy`.
+  /// With onnx or a policy: the task it acts on (required). With run: replaces the run's own task.
   std::optional<std::string> task;
-  /// onnx only: the observation the network takes. Default: the file's dsrl.observation, else plain.
+  /// onnx: the observation the network takes. Default: the file's dsrl.observation, else plain
+  /// (time for one input more than the task's states: controller::observation_without_metadata).
+  /// A policy: default train's (RunConfig's obs).
   std::optional<std::string> observation;
-  /// onnx only: the reward the episodes pay. Default: the file's dsrl.reward, else ds.
+  /// onnx or a policy: the reward the episodes pay. Default: the file's dsrl.reward, else ds.
   std::optional<std::string> reward;
+  /// Neither run nor onnx: a policy made elsewhere (a fixed policy, a Python callable, a network in
+  /// memory) and its name for the description.
+  env::PolicyFactory policy;
+  std::string policy_name = "policy";
+  /// A policy only: the reward's parameters (a run and a dsrl ONNX file bring their own).
+  reward::RewardParameters reward_parameters;
+  /// onnx: the arithmetic the network runs in.
+  controller::Precision precision = controller::Precision::float64;
   /// The deadline T. Default: a run's own; for onnx the file's dsrl.deadline, else the task's.
   std::optional<int> deadline;
   /// Clip continuous actions to the task's box before they reach the plant.
@@ -44,17 +58,24 @@ struct Controller {
   env::Env env;  ///< task, observation, deadline, reward and clipping (env.config().clip_actions)
   env::PolicyFactory policy;
   std::string source;     ///< the run directory or the ONNX file
-  std::string algorithm;  ///< "sac" or "dgpq" (a run's learner), or "onnx"
+  std::string algorithm;  ///< "sac" or "dgpq" (a run's learner), "onnx", or spec.policy_name
   /// One line about it: "run DIR (sac, reward ds, rmdp-compact observations)" or
   /// "controller FILE (plain observations, from its dsrl metadata)".
   std::string description;
   /// One-line notes for the user: a run's task notes, metadata that names another task or another
   /// action box than the one the controller acts on.
   std::vector<std::string> notes;
+  /// The policy as one network on the controller input (controller/policy.h): the ONNX file's, a
+  /// SAC run's exported actor; none for DGPQ's discrete policies, a policy object, or a SAC policy
+  /// that does not export, and then `no_network_reason` says why.
+  std::optional<controller::Network> network;
+  std::string no_network_reason;
 };
 
-/// Opens the controller `spec` names.
-/// @throws InvalidArgument if both or neither of run and onnx are given, onnx without a task,
+/// Opens the controller `spec` names: the one way from a run directory, an ONNX file or a policy
+/// object to a policy with the environment it acts in.
+/// @throws InvalidArgument if both run and onnx are given, none of run, onnx and policy, onnx or a
+/// policy without a task,
 /// observation or reward with a run, a value that contradicts the file's dsrl metadata (its
 /// observation; its reward where the observation holds it, its deadline for rmdp; its control period;
 /// its input layout), or a network that does not fit the task (controller::check_fits);

@@ -14,6 +14,7 @@
 
 #include <cstdint>
 #include <memory>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
 
@@ -64,6 +65,12 @@ struct TrainSummary {
   /// (controller::export_limitation).
   std::vector<std::string> notes;
 };
+
+/// What dsrl train --json prints of a summary: {"agent", "unit", "steps", "episodes", "wall_s",
+/// "eval_s", "checkpoint_s", "checkpoints", "steps_per_s", "train_steps_per_s", "final_ds_rate",
+/// "final_eval_return", "peak_ds_rate", "peak_at", "guide_points", "guide_s"}, each metric by its
+/// name, "assumptions" and "notes" when there are any.
+nlohmann::json to_json(const TrainSummary& summary);
 
 /// The learner `config` names on `env` (config resolved; SAC's buffer sized for the budget). With
 /// guide = witnesses, a guided SAC learner taught by `demonstrations` (run/guide.h); one built

@@ -46,25 +46,6 @@ struct SubjectSource {
   std::optional<int> deadline;            ///< default: the run's, the controller's or the task's
 };
 
-/// Evaluates a controller network on observations of `env`: the state entries are unscaled back to
-/// the plant's units (controller::controller_input's layout), the network runs in float (as dsrl
-/// runs imported controllers), and the action box clips what it gives in the environment.
-class NetworkPolicy final : public env::Policy {
- public:
-  /// Keeps a copy of the network. @throws InvalidArgument as controller::check_fits.
-  NetworkPolicy(const controller::Network& network, const env::Env& env);
-  void act(const Eigen::Ref<const Matrix>& observations, Eigen::Ref<Matrix> actions) override;
-
- private:
-  std::shared_ptr<const controller::Network> network_;
-  controller::Evaluator<float> evaluator_;
-  Vector center_, half_width_;
-  int state_dim_;
-  bool scaled_;
-  Vector input_;
-  Eigen::VectorXf in_, out_;
-};
-
 /// The subject of a run (its own task copy, policy and deadline, `task` and `deadline` as
 /// run::open_run takes them) or of an ONNX controller on `task`. A controller with dsrl's metadata
 /// (controller::parse_metadata_properties) brings its observation, reward and deadline; one
@@ -75,8 +56,10 @@ class NetworkPolicy final : public env::Policy {
 /// not fit the task.
 Subject load_subject(const SubjectSource& source);
 
-/// The subject of a network on an environment (for library callers and tests).
-/// @throws InvalidArgument as controller::check_fits.
+/// The subject of a network on an environment (for library callers and tests). Its policy is
+/// controller::network_policy in float, as certify's rounding margin assumes.
+/// @throws InvalidArgument as controller::check_fits, or for a task that observes angles as (cos,
+/// sin) (certify's bounds take the state).
 Subject network_subject(const controller::Network& network, const env::Env& env,
                         std::string description = "network");
 
