@@ -224,7 +224,7 @@ TEST(Worker, TrainsEvaluatesThenSkips) {
   EXPECT_EQ(record.at("points"), 20);
   EXPECT_EQ(record.at("seed"), 7);
   EXPECT_EQ(record.at("step"), 200);
-  EXPECT_DOUBLE_EQ(first.rates.ds_rate, record.at("ds_rate").get<double>());
+  EXPECT_DOUBLE_EQ(first.ds_rate, record.at("ds_rate").get<double>());
   EXPECT_TRUE(check_done(s, 0).done);
   EXPECT_EQ(entry_status(s, 0).state, EntryState::done);
   const std::string eval_before = read_text_file(s.run_dir(0) + "/eval.json");
