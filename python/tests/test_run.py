@@ -56,7 +56,7 @@ def test_train_errors_are_the_command_lines(cli, scratch):
 
 
 def write_onnx(path, w1, b1, w2, b2):
-    """A 6-8-1 tanh network, 10 tanh(W2 tanh(W1 o + b1) + b2), as ONNX (Gemm, Tanh, Mul)."""
+    """A tanh network, 10 tanh(W2 tanh(W1 o + b1) + b2), as ONNX (Gemm, Tanh, Mul)."""
     onnx = pytest.importorskip("onnx")
     from onnx import TensorProto, helper, numpy_helper
     inits = [numpy_helper.from_array(a.astype(np.float32), name) for a, name in
@@ -68,7 +68,7 @@ def write_onnx(path, w1, b1, w2, b2):
              helper.make_node("Mul", ["zt", "scale"], ["action"])]
     graph = helper.make_graph(
         nodes, "numpy_policy",
-        [helper.make_tensor_value_info("obs", TensorProto.FLOAT, [1, 6])],
+        [helper.make_tensor_value_info("obs", TensorProto.FLOAT, [1, w1.shape[1]])],
         [helper.make_tensor_value_info("action", TensorProto.FLOAT, [1, 1])], inits)
     onnx.save(helper.make_model(graph), path)
 
@@ -191,3 +191,34 @@ def test_a_vec_env_observes_with_a_given_input_map():
     assert np.allclose(first, [0.0, 0.5, 0.5])
     with pytest.raises(ValueError, match="observation_scale"):
         dsrl.Env("dcmotor", observation_scale=([0.0], [1.0]))
+
+
+def test_option_values_reach_the_config_as_typed():
+    # Python values become the config's fields whatever their Python or numpy type; a float that
+    # is a whole number stays a float, a task is written by its built-in name.
+    config = dsrl._run.resolved_config({
+        "task": "dcmotor",
+        "hidden": np.array([32, 16]), "lr": 1.0, "tau": np.float32(0.5), "batch": np.int64(8),
+        "fixed_ent_coef": np.bool_(True), "ent_coef": 2e-5, "reach_reward": 12.5})
+    assert config["task"] == "dcmotor"
+    assert config["hidden"] == [32, 16]
+    assert config["lr"] == 1.0 and isinstance(config["lr"], float)
+    assert config["tau"] == 0.5
+    assert config["batch"] == 8
+    assert config["fixed-ent-coef"] is True
+    assert config["ent-coef"] == 2e-5
+    assert config["reach-reward"] == 12.5
+    with pytest.raises(ValueError, match="is not a number, string, bool or list"):
+        dsrl._run.resolved_config({"task": "dcmotor", "lr": {"a": 1}})
+
+
+def test_a_controller_without_metadata_observes_as_the_command_line_reads_it(scratch):
+    # dcmotor has 3 states: 3 inputs are the state (plain), 4 the state and the time left.
+    rng = np.random.default_rng(1)
+    for inputs, obs in ((3, "plain"), (4, "time")):
+        path = os.path.join(scratch, f"c{inputs}.onnx")
+        write_onnx(path, rng.normal(size=(4, inputs)), np.zeros(4), rng.normal(size=(1, 4)),
+                   np.zeros(1))
+        policy = dsrl.load_onnx(path, task="dcmotor", inputs="exported")
+        assert policy.obs == obs
+        assert dsrl.evaluate(policy, points=8)["obs"] == obs
