@@ -22,12 +22,6 @@
 namespace dsrl::cli {
 namespace {
 
-nlohmann::json vector_json(const Vector& x) {
-  nlohmann::json out = nlohmann::json::array();
-  for (Eigen::Index i = 0; i < x.size(); ++i) out.push_back(x[i]);
-  return out;
-}
-
 void add_tasks(CLI::App& app) {
   auto* cmd = app.add_subcommand("tasks", "List the built-in tasks");
   auto json = std::make_shared<bool>(false);
@@ -43,7 +37,7 @@ void add_tasks(CLI::App& app) {
       if (t.actions().is_discrete()) {
         entry["action_dim"] = nullptr;
         nlohmann::json actions = nlohmann::json::array();
-        for (const Vector& a : t.actions().actions()) actions.push_back(vector_json(a));
+        for (const Vector& a : t.actions().actions()) actions.push_back(run::vector_json(a));
         entry["actions"] = actions;
       } else {
         entry["action_dim"] = t.actions().dim();

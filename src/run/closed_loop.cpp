@@ -208,13 +208,13 @@ std::vector<env::Trajectory> trajectories_of(const env::Env& env, const env::Pol
   return out;
 }
 
-namespace {
-
 nlohmann::json vector_json(const Vector& v) {
   nlohmann::json out = nlohmann::json::array();
   for (Eigen::Index i = 0; i < v.size(); ++i) out.push_back(v[i]);
   return out;
 }
+
+namespace {
 
 std::string marks_text(const env::StateMarks& m) {
   std::vector<std::string> words;

@@ -106,6 +106,9 @@ std::vector<env::Trajectory> trajectories_of(const env::Env& env, const env::Pol
                                              const std::vector<Vector>& states,
                                              const std::vector<int>& indices);
 
+/// [x_1, ..., x_n] as a JSON array.
+nlohmann::json vector_json(const Vector& v);
+
 /// {"states": [[...]], "actions": [[...]], "rewards": [...], "in_target": [...], "in_unsafe":
 /// [...], "outside_limits": [...]}: states s_0..s_n and their marks, the plant inputs a_0..a_{n-1},
 /// the rewards r_1..r_e the episode paid. A last state that is not finite (JSON has no inf or NaN)
