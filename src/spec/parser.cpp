@@ -566,26 +566,25 @@ class Parser {
   }
 
   Item parse_additive() {
-    const int begin = tok().pos;
-    Item left = parse_multiplicative();
-    while (tok().kind == Tok::Plus || tok().kind == Tok::Minus) {
-      Expr lhs = need_expr(left);
-      const ExprKind kind = tok().kind == Tok::Plus ? ExprKind::Add : ExprKind::Sub;
-      advance();
-      Expr rhs = need_expr(parse_multiplicative());
-      left = make_expr(build(begin, [&] { return Expr::binary(kind, lhs, rhs); }), begin);
-    }
-    return left;
+    return parse_left_binary(&Parser::parse_multiplicative, Tok::Plus, ExprKind::Add, Tok::Minus,
+                             ExprKind::Sub);
   }
 
   Item parse_multiplicative() {
+    return parse_left_binary(&Parser::parse_unary_minus, Tok::Star, ExprKind::Mul, Tok::Slash,
+                             ExprKind::Div);
+  }
+
+  // One level of left-associative arithmetic: operands from `next`, joined by either operator.
+  Item parse_left_binary(Item (Parser::*next)(), Tok first_token, ExprKind first_kind,
+                         Tok second_token, ExprKind second_kind) {
     const int begin = tok().pos;
-    Item left = parse_unary_minus();
-    while (tok().kind == Tok::Star || tok().kind == Tok::Slash) {
+    Item left = (this->*next)();
+    while (tok().kind == first_token || tok().kind == second_token) {
       Expr lhs = need_expr(left);
-      const ExprKind kind = tok().kind == Tok::Star ? ExprKind::Mul : ExprKind::Div;
+      const ExprKind kind = tok().kind == first_token ? first_kind : second_kind;
       advance();
-      Expr rhs = need_expr(parse_unary_minus());
+      Expr rhs = need_expr((this->*next)());
       left = make_expr(build(begin, [&] { return Expr::binary(kind, lhs, rhs); }), begin);
     }
     return left;
