@@ -11,6 +11,8 @@
 #include <optional>
 #include <string>
 
+#include <nlohmann/json.hpp>
+
 #include "dsrl/core/sets.h"
 #include "dsrl/env/env.h"
 #include "dsrl/task/task.h"
@@ -61,5 +63,8 @@ void bind_envs(py::module_& m);
 void bind_vec_env(py::module_& m);
 void bind_policies(py::module_& m);
 void bind_stl(py::module_& m);
+
+/// A JSON value as the Python value it reads as (null as None, objects as dicts).
+py::object to_python(const nlohmann::json& j);
 
 }  // namespace dsrl::python

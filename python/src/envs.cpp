@@ -15,6 +15,7 @@
 #include "dsrl/env/policy.h"
 #include "dsrl/env/rollout.h"
 #include "dsrl/eval/evaluate.h"
+#include "dsrl/eval/record.h"
 
 namespace dsrl::python {
 namespace {
@@ -118,17 +119,8 @@ class EnvCore {
 
   py::dict summary() const {
     const env::EpisodeSummary& s = env_.summary();
-    auto step = [](const std::optional<int>& k) -> py::object {
-      return k ? py::object(py::int_(*k)) : py::object(py::none());
-    };
-    py::dict d;
-    d["return"] = s.episode_return;
+    py::dict d = to_python(eval::episode_json(s));
     d["return_to_reach"] = s.return_to_reach;
-    d["deadline_safe"] = s.deadline_safe;
-    d["reach_step"] = step(s.reach_step);
-    d["collision_step"] = step(s.collision_step);
-    d["failure_step"] = step(s.failure_step);
-    d["steps"] = s.steps;
     d["done"] = env_.episode_done();
     return d;
   }

@@ -22,6 +22,7 @@
 #include "dsrl/core/error.h"
 #include "dsrl/core/toml.h"
 #include "dsrl/eval/evaluate.h"
+#include "dsrl/eval/record.h"
 #include "dsrl/eval/optimal.h"
 #include "dsrl/experiment/presets.h"
 #include "dsrl/run/closed_loop.h"
@@ -33,42 +34,15 @@
 namespace dsrl::python {
 namespace {
 
-py::object to_python(const nlohmann::json& j) {
-  switch (j.type()) {
-    case nlohmann::json::value_t::null: return py::none();
-    case nlohmann::json::value_t::boolean: return py::bool_(j.get<bool>());
-    case nlohmann::json::value_t::number_integer: return py::int_(j.get<std::int64_t>());
-    case nlohmann::json::value_t::number_unsigned: return py::int_(j.get<std::uint64_t>());
-    case nlohmann::json::value_t::number_float: return py::float_(j.get<double>());
-    case nlohmann::json::value_t::string: return py::str(j.get<std::string>());
-    case nlohmann::json::value_t::array: {
-      py::list out;
-      for (const auto& v : j) out.append(to_python(v));
-      return out;
-    }
-    case nlohmann::json::value_t::object: {
-      py::dict out;
-      for (const auto& [k, v] : j.items()) out[py::str(k)] = to_python(v);
-      return out;
-    }
-    default: return py::none();
-  }
-}
-
 py::object optional_step(const std::optional<int>& k) {
   return k ? py::object(py::int_(*k)) : py::object(py::none());
 }
 
+/// eval::episode_json's record, with the return up to the reach and the outcome's name.
 py::dict episode_dict(const env::EpisodeSummary& s) {
-  py::dict d;
-  d["return"] = s.episode_return;
+  py::dict d = to_python(eval::episode_json(s));
   d["return_to_reach"] = s.return_to_reach;
-  d["deadline_safe"] = s.deadline_safe;
   d["outcome"] = eval::outcome_name(eval::classify(s));
-  d["reach_step"] = optional_step(s.reach_step);
-  d["collision_step"] = optional_step(s.collision_step);
-  d["failure_step"] = optional_step(s.failure_step);
-  d["steps"] = s.steps;
   return d;
 }
 
