@@ -20,7 +20,7 @@
 #include "dsrl/env/trajectory_csv.h"
 #include "dsrl/eval/evaluate.h"
 #include "dsrl/eval/record.h"
-#include "dsrl/run/closed_loop.h"
+#include "dsrl/run/controller.h"
 #include "dsrl/task/registry.h"
 
 namespace dsrl::cli {

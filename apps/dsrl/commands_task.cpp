@@ -15,7 +15,7 @@
 #include "dsrl/env/rollout.h"
 #include "dsrl/eval/record.h"
 #include "dsrl/env/trajectory_csv.h"
-#include "dsrl/run/closed_loop.h"
+#include "dsrl/run/controller.h"
 #include "dsrl/task/registry.h"
 #include "dsrl/task/toml.h"
 

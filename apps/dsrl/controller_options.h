@@ -7,7 +7,7 @@
 #include <optional>
 #include <string>
 
-#include "dsrl/run/closed_loop.h"
+#include "dsrl/run/controller.h"
 
 namespace dsrl::cli {
 

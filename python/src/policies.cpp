@@ -25,7 +25,7 @@
 #include "dsrl/eval/record.h"
 #include "dsrl/eval/optimal.h"
 #include "dsrl/experiment/presets.h"
-#include "dsrl/run/closed_loop.h"
+#include "dsrl/run/controller.h"
 #include "dsrl/run/evaluate.h"
 #include "dsrl/run/progress.h"
 #include "dsrl/run/train.h"

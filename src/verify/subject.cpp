@@ -4,7 +4,7 @@
 
 #include "dsrl/controller/network_policy.h"
 #include "dsrl/core/error.h"
-#include "dsrl/run/closed_loop.h"
+#include "dsrl/run/controller.h"
 
 namespace dsrl::verify {
 

@@ -2,7 +2,7 @@
 // (same outcome on every evaluation state), exports write the network and the verifier's files,
 // and bad controller specifications, state selections and formats are one-line errors.
 
-#include "dsrl/run/closed_loop.h"
+#include "dsrl/run/controller.h"
 
 #include <gtest/gtest.h>
 

@@ -1,4 +1,4 @@
-#include "dsrl/run/closed_loop.h"
+#include "dsrl/run/controller.h"
 
 #include <fmt/format.h>
 #include <fmt/ranges.h>
