@@ -16,7 +16,7 @@
 #include "dsrl/eval/optimal.h"
 #include "dsrl/eval/witness.h"
 #include "dsrl/verify/reach.h"
-#include "dsrl/run/evaluate.h"
+#include "dsrl/run/loaded_run.h"
 #include "dsrl/task/registry.h"
 
 namespace dsrl::cli {

@@ -26,7 +26,7 @@
 #include "dsrl/eval/optimal.h"
 #include "dsrl/experiment/presets.h"
 #include "dsrl/run/controller.h"
-#include "dsrl/run/evaluate.h"
+#include "dsrl/run/loaded_run.h"
 #include "dsrl/run/progress.h"
 #include "dsrl/run/train.h"
 #include "dsrl/task/registry.h"

@@ -18,7 +18,7 @@
 #include "dsrl/core/output_directory.h"
 #include "dsrl/experiment/jobs.h"
 #include "dsrl/run/directory.h"
-#include "dsrl/run/evaluate.h"
+#include "dsrl/run/loaded_run.h"
 #include "dsrl/run/train.h"
 #include "sweep_internal.h"
 

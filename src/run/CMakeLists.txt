@@ -1,5 +1,5 @@
 # Run directories: the run configuration, the progress log, checkpoints, training and evaluation
 # of runs.
 dsrl_module(run
-  SOURCES config.cpp progress.cpp directory.cpp train.cpp guide.cpp evaluate.cpp controller.cpp export.cpp
+  SOURCES config.cpp progress.cpp directory.cpp train.cpp guide.cpp loaded_run.cpp controller.cpp export.cpp
   DEPS dsrl_eval dsrl_agent dsrl_controller tomlplusplus::tomlplusplus nlohmann_json::nlohmann_json)

@@ -13,7 +13,7 @@
 #include "dsrl/core/error.h"
 #include "dsrl/core/text.h"
 #include "dsrl/agent/sac_learner.h"
-#include "dsrl/run/evaluate.h"
+#include "dsrl/run/loaded_run.h"
 #include "dsrl/task/registry.h"
 
 namespace dsrl::run {

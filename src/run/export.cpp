@@ -9,7 +9,7 @@
 #include "dsrl/controller/onnx.h"
 #include "dsrl/controller/verifier.h"
 #include "dsrl/core/error.h"
-#include "dsrl/run/evaluate.h"
+#include "dsrl/run/loaded_run.h"
 
 namespace dsrl::run {
 

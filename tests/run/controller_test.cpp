@@ -15,7 +15,7 @@
 #include "dsrl/core/archive.h"
 #include "dsrl/core/error.h"
 #include "dsrl/env/policy.h"
-#include "dsrl/run/evaluate.h"
+#include "dsrl/run/loaded_run.h"
 #include "dsrl/run/export.h"
 #include "dsrl/run/train.h"
 #include "dsrl/task/registry.h"

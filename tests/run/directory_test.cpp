@@ -12,7 +12,7 @@
 
 #include "dsrl/core/archive.h"
 #include "dsrl/core/error.h"
-#include "dsrl/run/evaluate.h"
+#include "dsrl/run/loaded_run.h"
 #include "dsrl/run/train.h"
 #include "support/scratch.h"
 

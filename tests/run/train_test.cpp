@@ -17,7 +17,7 @@
 #include "dsrl/core/archive.h"
 #include "dsrl/core/error.h"
 #include "dsrl/core/output_directory.h"
-#include "dsrl/run/evaluate.h"
+#include "dsrl/run/loaded_run.h"
 #include "dsrl/run/progress.h"
 #include "support/scratch.h"
 

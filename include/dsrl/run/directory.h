@@ -6,7 +6,7 @@
 //   progress.csv     the progress log (progress.h)
 //   checkpoint.dsrl  the learner's whole state, to resume (written atomically)
 //   policy.dsrl      the deterministic policy, small, for evaluation and export
-//   eval.json        the latest evaluation (run/evaluate.h)
+//   eval.json        the latest evaluation (run/loaded_run.h)
 //   dsrl.lock        held (flock) by the process that trains the run (core/output_directory.h)
 // Every file is written whole to a temporary and renamed, so a reader never sees half of one.
 // Every reader checks what it reads and throws an error naming the file and the field, so a run

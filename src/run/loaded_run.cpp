@@ -1,4 +1,4 @@
-#include "dsrl/run/evaluate.h"
+#include "dsrl/run/loaded_run.h"
 
 #include <fmt/format.h>
 #include <fmt/ranges.h>
