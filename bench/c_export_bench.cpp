@@ -14,7 +14,7 @@
 #include <stdexcept>
 
 #include "dsrl/controller/formats.h"
-#include "dsrl/controller/policy.h"
+#include "dsrl/controller/sac_export.h"
 #include "dsrl/task/registry.h"
 
 namespace {

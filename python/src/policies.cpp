@@ -18,7 +18,7 @@
 #include "common.h"
 #include "dsrl/controller/network_policy.h"
 #include "dsrl/controller/onnx.h"
-#include "dsrl/controller/policy.h"
+#include "dsrl/controller/sac_export.h"
 #include "dsrl/core/error.h"
 #include "dsrl/core/toml.h"
 #include "dsrl/eval/evaluate.h"

@@ -3,7 +3,7 @@
 #include <cmath>
 #include <vector>
 
-#include "dsrl/controller/policy.h"
+#include "dsrl/controller/sac_export.h"
 #include "dsrl/core/error.h"
 
 namespace dsrl::controller {

@@ -9,7 +9,7 @@
 
 #include "dsrl/controller/network_policy.h"
 #include "dsrl/controller/onnx.h"
-#include "dsrl/controller/policy.h"
+#include "dsrl/controller/sac_export.h"
 #include "dsrl/core/error.h"
 #include "dsrl/core/text.h"
 #include "dsrl/agent/sac_learner.h"

@@ -11,7 +11,7 @@
 #include "dsrl/agent/dgpq.h"
 #include "dsrl/agent/dgpq_theorem.h"
 #include "dsrl/agent/sac_learner.h"
-#include "dsrl/controller/policy.h"
+#include "dsrl/controller/sac_export.h"
 #include "dsrl/core/error.h"
 #include "dsrl/core/output_directory.h"
 #include "dsrl/eval/evaluate.h"

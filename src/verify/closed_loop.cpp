@@ -4,7 +4,7 @@
 #include <cmath>
 
 #include "closed_loop_internal.h"
-#include "dsrl/controller/policy.h"
+#include "dsrl/controller/sac_export.h"
 #include "dsrl/core/error.h"
 #include "network_bounds_internal.h"
 #include "rounding_internal.h"

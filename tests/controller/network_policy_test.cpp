@@ -5,7 +5,7 @@
 
 #include <gtest/gtest.h>
 
-#include "dsrl/controller/policy.h"
+#include "dsrl/controller/sac_export.h"
 #include "dsrl/core/error.h"
 #include "dsrl/task/registry.h"
 

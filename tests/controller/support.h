@@ -11,7 +11,7 @@
 #include <sstream>
 #include <string>
 
-#include "dsrl/controller/policy.h"
+#include "dsrl/controller/sac_export.h"
 #include "dsrl/core/random.h"
 #include "dsrl/env/env.h"
 #include "dsrl/nn/mlp.h"

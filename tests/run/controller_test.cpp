@@ -11,7 +11,7 @@
 #include <nlohmann/json.hpp>
 
 #include "dsrl/agent/sac_learner.h"
-#include "dsrl/controller/policy.h"
+#include "dsrl/controller/sac_export.h"
 #include "dsrl/core/archive.h"
 #include "dsrl/core/error.h"
 #include "dsrl/env/policy.h"

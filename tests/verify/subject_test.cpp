@@ -8,7 +8,7 @@
 #include "dsrl/core/error.h"
 
 #include "dsrl/controller/onnx.h"
-#include "dsrl/controller/policy.h"
+#include "dsrl/controller/sac_export.h"
 #include "dsrl/env/rollout.h"
 #include "dsrl/task/registry.h"
 #include "support/scratch.h"

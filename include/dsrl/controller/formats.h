@@ -21,7 +21,7 @@
 #include <string_view>
 
 #include "dsrl/controller/network.h"
-#include "dsrl/controller/policy.h"
+#include "dsrl/controller/sac_export.h"
 #include "dsrl/task/task.h"
 
 namespace dsrl::controller {

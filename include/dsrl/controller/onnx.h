@@ -21,7 +21,7 @@
 #include <vector>
 
 #include "dsrl/controller/network.h"
-#include "dsrl/controller/policy.h"
+#include "dsrl/controller/sac_export.h"
 
 namespace dsrl::controller {
 

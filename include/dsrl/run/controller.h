@@ -5,7 +5,7 @@
 // with their marks, as text, JSON or CSV — is built here.
 //
 // An ONNX controller's input is the environment's observation with the state unscaled
-// (controller/policy.h). Which observation that is, and which reward and deadline build it, comes
+// (controller/sac_export.h). Which observation that is, and which reward and deadline build it, comes
 // from the dsrl metadata the file carries when dsrl exported it (checked against the task), and
 // otherwise from the spec: unless said otherwise, plain observations (the state alone, as
 // ARCH-COMP's controllers take it), or time ones for a network with one input more than the states.
@@ -65,7 +65,7 @@ struct Controller {
   /// One-line notes for the user: a run's task notes, metadata that names another task or another
   /// action box than the one the controller acts on.
   std::vector<std::string> notes;
-  /// The policy as one network on the controller input (controller/policy.h): the ONNX file's, a
+  /// The policy as one network on the controller input (controller/sac_export.h): the ONNX file's, a
   /// SAC run's exported actor; none for DGPQ's discrete policies, a policy object, or a SAC policy
   /// that does not export, and then `no_network_reason` says why.
   std::optional<controller::Network> network;

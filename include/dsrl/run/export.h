@@ -20,7 +20,7 @@
 #include <string_view>
 #include <vector>
 
-#include "dsrl/controller/policy.h"
+#include "dsrl/controller/sac_export.h"
 
 namespace dsrl::run {
 

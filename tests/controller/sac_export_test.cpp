@@ -1,4 +1,4 @@
-#include "dsrl/controller/policy.h"
+#include "dsrl/controller/sac_export.h"
 
 #include <gtest/gtest.h>
 

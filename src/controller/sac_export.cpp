@@ -1,4 +1,4 @@
-#include "dsrl/controller/policy.h"
+#include "dsrl/controller/sac_export.h"
 
 #include <fmt/format.h>
 #include <fmt/ranges.h>
