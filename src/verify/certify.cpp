@@ -13,7 +13,7 @@
 #include <queue>
 #include <thread>
 
-#include "closed_loop_internal.h"
+#include "certify_cell_internal.h"
 #include "dsrl/core/error.h"
 
 namespace dsrl::verify {

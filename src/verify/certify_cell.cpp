@@ -3,7 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
-#include "closed_loop_internal.h"
+#include "certify_cell_internal.h"
 #include "dsrl/controller/sac_export.h"
 #include "dsrl/core/error.h"
 #include "network_bounds_internal.h"
