@@ -11,7 +11,7 @@
 #include "dsrl/core/error.h"
 #include "dsrl/task/registry.h"
 #include "dsrl/verify/certify.h"
-#include "dsrl/verify/falsify.h"
+#include "dsrl/verify/falsification/falsify.h"
 #include "dsrl/verify/reach.h"
 #include "dsrl/verify/subject.h"
 

@@ -1,4 +1,4 @@
-#include "dsrl/verify/falsify.h"
+#include "dsrl/verify/falsification/falsify.h"
 
 #include <fmt/format.h>
 #include <fmt/ranges.h>

@@ -1,7 +1,7 @@
 // falsify: the robustness sign against env's outcome, the known failing region, determinism,
 // outputs and errors.
 
-#include "dsrl/verify/falsify.h"
+#include "dsrl/verify/falsification/falsify.h"
 
 #include <gtest/gtest.h>
 
