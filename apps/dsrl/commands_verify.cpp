@@ -10,7 +10,7 @@
 #include "command.h"
 #include "dsrl/core/error.h"
 #include "dsrl/task/registry.h"
-#include "dsrl/verify/certify.h"
+#include "dsrl/verify/certification/certify.h"
 #include "dsrl/verify/falsification/falsify.h"
 #include "dsrl/verify/reach.h"
 #include "dsrl/verify/subject.h"

@@ -1,4 +1,4 @@
-#include "dsrl/verify/certify.h"
+#include "dsrl/verify/certification/certify.h"
 
 #include <fmt/format.h>
 

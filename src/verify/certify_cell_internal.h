@@ -1,12 +1,12 @@
 #pragma once
 // The closed loop of a network controller and a linear plant over one cell of initial states
-// (certify.h describes what is over-approximated and how a cell is decided).
+// (verify/certification/certify.h describes what is over-approximated and how a cell is decided).
 
 #include <optional>
 #include <vector>
 
 #include "dsrl/plant/plant.h"
-#include "dsrl/verify/certify.h"
+#include "dsrl/verify/certification/certify.h"
 #include "dsrl/verify/subject.h"
 #include "region_internal.h"
 #include "zonotope_internal.h"

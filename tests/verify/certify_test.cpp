@@ -1,7 +1,7 @@
 // certify on closed loops with known deadline-safe sets, its soundness against simulation on
 // random networks and observations, and its one-line errors.
 
-#include "dsrl/verify/certify.h"
+#include "dsrl/verify/certification/certify.h"
 
 #include <gtest/gtest.h>
 
