@@ -5,7 +5,7 @@
 #include <vector>
 
 #include "dsrl/core/error.h"
-#include "dsrl/verify/bounds.h"
+#include "dsrl/verify/certification/bounds.h"
 #include "network_bounds_internal.h"
 #include "rounding_internal.h"
 

@@ -7,7 +7,7 @@
 #include <optional>
 
 #include "dsrl/controller/network.h"
-#include "dsrl/verify/bounds.h"
+#include "dsrl/verify/certification/bounds.h"
 #include "dsrl/verify/subject.h"
 #include "zonotope_internal.h"
 

@@ -2,7 +2,7 @@
 // set relations and the linearised distance against sampled points; the float activation margin
 // against Eigen's float tanh on a dense grid.
 
-#include "dsrl/verify/bounds.h"
+#include "dsrl/verify/certification/bounds.h"
 
 #include <gtest/gtest.h>
 

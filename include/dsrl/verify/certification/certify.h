@@ -29,7 +29,7 @@
 #include <vector>
 
 #include "dsrl/core/sets.h"
-#include "dsrl/verify/bounds.h"
+#include "dsrl/verify/certification/bounds.h"
 #include "dsrl/verify/subject.h"
 
 namespace dsrl::verify {
