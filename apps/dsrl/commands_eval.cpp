@@ -15,7 +15,7 @@
 #include "dsrl/env/trajectory_csv.h"
 #include "dsrl/eval/optimal.h"
 #include "dsrl/eval/witness.h"
-#include "dsrl/verify/reach.h"
+#include "dsrl/verify/reachability/reach.h"
 #include "dsrl/run/loaded_run.h"
 #include "dsrl/task/registry.h"
 

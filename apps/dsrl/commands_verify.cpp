@@ -12,7 +12,7 @@
 #include "dsrl/task/registry.h"
 #include "dsrl/verify/certification/certify.h"
 #include "dsrl/verify/falsification/falsify.h"
-#include "dsrl/verify/reach.h"
+#include "dsrl/verify/reachability/reach.h"
 #include "dsrl/verify/subject.h"
 
 namespace dsrl::cli {

@@ -1,4 +1,4 @@
-#include "dsrl/verify/reach.h"
+#include "dsrl/verify/reachability/reach.h"
 
 #include <fmt/format.h>
 

@@ -1,7 +1,7 @@
 // The unreachability certificate: a known answer on the integrator, soundness against random
 // action sequences on the attitude plant, the expression reader, and errors.
 
-#include "dsrl/verify/reach.h"
+#include "dsrl/verify/reachability/reach.h"
 
 #include <gtest/gtest.h>
 
