@@ -11,10 +11,10 @@
 
 #include "command.h"
 #include "dsrl/core/error.h"
-#include "dsrl/experiment/sweep.h"
-#include "dsrl/experiment/sweep_collect.h"
-#include "dsrl/experiment/sweep_run.h"
-#include "dsrl/experiment/sweep_slurm.h"
+#include "dsrl/experiment/sweep/sweep.h"
+#include "dsrl/experiment/sweep/sweep_collect.h"
+#include "dsrl/experiment/sweep/sweep_run.h"
+#include "dsrl/experiment/sweep/sweep_slurm.h"
 
 namespace dsrl::cli {
 namespace {

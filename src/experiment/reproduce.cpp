@@ -13,11 +13,11 @@
 #include "dsrl/core/output_directory.h"
 #include "dsrl/core/text.h"
 #include "dsrl/reward/reward.h"
-#include "dsrl/experiment/jobs.h"
+#include "dsrl/experiment/sweep/jobs.h"
 #include "dsrl/experiment/plot.h"
-#include "dsrl/experiment/sweep.h"
-#include "dsrl/experiment/sweep_collect.h"
-#include "dsrl/experiment/sweep_run.h"
+#include "dsrl/experiment/sweep/sweep.h"
+#include "dsrl/experiment/sweep/sweep_collect.h"
+#include "dsrl/experiment/sweep/sweep_run.h"
 #include "dsrl/task/registry.h"
 
 namespace dsrl::experiment {

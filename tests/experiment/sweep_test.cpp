@@ -1,7 +1,7 @@
 // Sweeps: grids expanded to manifests, the manifest's checks, workers (skip, resume, locks,
 // failures, edited runs), Slurm scripts and the collection of results.
 
-#include "dsrl/experiment/sweep.h"
+#include "dsrl/experiment/sweep/sweep.h"
 
 #include <fcntl.h>
 #include <gtest/gtest.h>
@@ -17,9 +17,9 @@
 
 #include "dsrl/core/archive.h"
 #include "dsrl/core/error.h"
-#include "dsrl/experiment/sweep_collect.h"
-#include "dsrl/experiment/sweep_run.h"
-#include "dsrl/experiment/sweep_slurm.h"
+#include "dsrl/experiment/sweep/sweep_collect.h"
+#include "dsrl/experiment/sweep/sweep_run.h"
+#include "dsrl/experiment/sweep/sweep_slurm.h"
 #include "dsrl/run/directory.h"
 #include "dsrl/run/progress.h"
 #include "dsrl/run/train.h"

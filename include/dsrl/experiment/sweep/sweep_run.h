@@ -15,7 +15,7 @@
 #include <string>
 #include <vector>
 
-#include "dsrl/experiment/sweep.h"
+#include "dsrl/experiment/sweep/sweep.h"
 
 namespace dsrl::experiment {
 

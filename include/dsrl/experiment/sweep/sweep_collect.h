@@ -9,7 +9,7 @@
 #include <vector>
 
 #include "dsrl/eval/record.h"
-#include "dsrl/experiment/sweep.h"
+#include "dsrl/experiment/sweep/sweep.h"
 
 namespace dsrl::experiment {
 

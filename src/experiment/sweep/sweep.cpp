@@ -1,4 +1,4 @@
-#include "dsrl/experiment/sweep.h"
+#include "dsrl/experiment/sweep/sweep.h"
 
 #include <fmt/format.h>
 #include <fmt/ranges.h>

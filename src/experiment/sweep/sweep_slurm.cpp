@@ -1,4 +1,4 @@
-#include "dsrl/experiment/sweep_slurm.h"
+#include "dsrl/experiment/sweep/sweep_slurm.h"
 
 #include <fmt/format.h>
 #include <sys/stat.h>

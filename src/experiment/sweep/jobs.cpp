@@ -1,4 +1,4 @@
-#include "dsrl/experiment/jobs.h"
+#include "dsrl/experiment/sweep/jobs.h"
 
 #include <atomic>
 #include <chrono>

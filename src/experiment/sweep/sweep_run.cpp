@@ -1,4 +1,4 @@
-#include "dsrl/experiment/sweep_run.h"
+#include "dsrl/experiment/sweep/sweep_run.h"
 
 #include <fmt/chrono.h>
 #include <fmt/format.h>
@@ -16,7 +16,7 @@
 
 #include "dsrl/core/error.h"
 #include "dsrl/core/output_directory.h"
-#include "dsrl/experiment/jobs.h"
+#include "dsrl/experiment/sweep/jobs.h"
 #include "dsrl/run/directory.h"
 #include "dsrl/run/loaded_run.h"
 #include "dsrl/run/train.h"

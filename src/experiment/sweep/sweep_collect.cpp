@@ -1,4 +1,4 @@
-#include "dsrl/experiment/sweep_collect.h"
+#include "dsrl/experiment/sweep/sweep_collect.h"
 
 #include <fmt/format.h>
 #include <fmt/ranges.h>
