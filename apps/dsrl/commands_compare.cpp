@@ -11,7 +11,7 @@
 #include "command.h"
 #include "dsrl/core/archive.h"
 #include "dsrl/core/error.h"
-#include "dsrl/experiment/reproduce.h"
+#include "dsrl/experiment/paper/reproduce.h"
 #include "dsrl/task/registry.h"
 
 namespace dsrl::cli {

@@ -18,10 +18,10 @@
 #include "reproduce_command.h"
 #include "dsrl/agent/dgpq_theorem.h"
 #include "dsrl/agent/pac.h"
-#include "dsrl/experiment/presets.h"
+#include "dsrl/experiment/paper/presets.h"
 #include "dsrl/run/config.h"
 #include "dsrl/core/error.h"
-#include "dsrl/experiment/pac.h"
+#include "dsrl/experiment/paper/pac.h"
 #include "dsrl/reward/reward.h"
 #include "dsrl/task/registry.h"
 

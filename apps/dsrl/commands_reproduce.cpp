@@ -15,7 +15,7 @@
 #include "command.h"
 #include "dsrl/core/error.h"
 #include "dsrl/experiment/plot.h"
-#include "dsrl/experiment/reproduce.h"
+#include "dsrl/experiment/paper/reproduce.h"
 #include "dsrl/experiment/trajectory_plot.h"
 #include "reproduce_command.h"
 

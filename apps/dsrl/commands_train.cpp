@@ -9,7 +9,7 @@
 
 #include "command.h"
 #include "dsrl/core/error.h"
-#include "dsrl/experiment/presets.h"
+#include "dsrl/experiment/paper/presets.h"
 #include "dsrl/run/train.h"
 #include "run_options.h"
 

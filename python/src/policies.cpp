@@ -24,7 +24,7 @@
 #include "dsrl/eval/evaluate.h"
 #include "dsrl/eval/record.h"
 #include "dsrl/eval/optimal.h"
-#include "dsrl/experiment/presets.h"
+#include "dsrl/experiment/paper/presets.h"
 #include "dsrl/run/controller.h"
 #include "dsrl/run/loaded_run.h"
 #include "dsrl/run/progress.h"

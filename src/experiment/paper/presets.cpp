@@ -1,4 +1,4 @@
-#include "dsrl/experiment/presets.h"
+#include "dsrl/experiment/paper/presets.h"
 
 #include <fmt/format.h>
 

@@ -12,7 +12,7 @@
 
 #include "dsrl/agent/pac.h"
 #include "dsrl/eval/discrete_witness.h"
-#include "dsrl/experiment/presets.h"
+#include "dsrl/experiment/paper/presets.h"
 #include "dsrl/run/config.h"
 #include "dsrl/run/train.h"
 

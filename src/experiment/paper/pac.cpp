@@ -1,4 +1,4 @@
-#include "dsrl/experiment/pac.h"
+#include "dsrl/experiment/paper/pac.h"
 
 #include <fmt/format.h>
 

@@ -1,4 +1,4 @@
-#include "dsrl/experiment/reproduce.h"
+#include "dsrl/experiment/paper/reproduce.h"
 
 #include <fmt/format.h>
 #include <fmt/ranges.h>

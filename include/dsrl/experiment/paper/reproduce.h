@@ -18,7 +18,7 @@
 
 #include "dsrl/eval/record.h"
 #include "dsrl/eval/optimal.h"
-#include "dsrl/experiment/presets.h"
+#include "dsrl/experiment/paper/presets.h"
 #include "dsrl/run/config.h"
 #include "dsrl/task/task.h"
 

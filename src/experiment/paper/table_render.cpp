@@ -7,7 +7,7 @@
 #include <sstream>
 
 #include "dsrl/core/archive.h"
-#include "dsrl/experiment/reproduce.h"
+#include "dsrl/experiment/paper/reproduce.h"
 
 // Tables I and II as Markdown, CSV and JSON.
 
