@@ -14,9 +14,9 @@
 
 #include "command.h"
 #include "dsrl/core/error.h"
-#include "dsrl/experiment/plot.h"
+#include "dsrl/experiment/plot/plot.h"
 #include "dsrl/experiment/paper/reproduce.h"
-#include "dsrl/experiment/trajectory_plot.h"
+#include "dsrl/experiment/plot/trajectory_plot.h"
 #include "reproduce_command.h"
 
 namespace dsrl::cli {

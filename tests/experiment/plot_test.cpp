@@ -1,7 +1,7 @@
 // Training-curve figures: the caption names only what the figure draws and how many states each
 // rate was measured on.
 
-#include "dsrl/experiment/plot.h"
+#include "dsrl/experiment/plot/plot.h"
 
 #include <gtest/gtest.h>
 

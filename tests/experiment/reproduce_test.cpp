@@ -5,7 +5,7 @@
 #include <algorithm>
 
 #include "dsrl/core/error.h"
-#include "dsrl/experiment/plot.h"
+#include "dsrl/experiment/plot/plot.h"
 #include "dsrl/task/registry.h"
 
 namespace dsrl::experiment {

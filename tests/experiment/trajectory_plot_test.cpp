@@ -1,7 +1,7 @@
 // Trajectory pictures: the sets' shapes on a plane and their bands along one coordinate, worked by
 // hand, and the figures gnuplot draws from a trajectories file.
 
-#include "dsrl/experiment/trajectory_plot.h"
+#include "dsrl/experiment/plot/trajectory_plot.h"
 #include "dsrl/plant/plant.h"
 
 #include <fmt/format.h>

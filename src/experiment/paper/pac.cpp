@@ -9,7 +9,7 @@
 #include "dsrl/core/error.h"
 #include "dsrl/core/output_directory.h"
 #include "dsrl/eval/evaluate.h"
-#include "dsrl/experiment/plot.h"
+#include "dsrl/experiment/plot/plot.h"
 #include "dsrl/run/directory.h"
 #include "dsrl/run/progress.h"
 #include "dsrl/task/registry.h"

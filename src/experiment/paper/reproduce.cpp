@@ -14,7 +14,7 @@
 #include "dsrl/core/text.h"
 #include "dsrl/reward/reward.h"
 #include "dsrl/experiment/sweep/jobs.h"
-#include "dsrl/experiment/plot.h"
+#include "dsrl/experiment/plot/plot.h"
 #include "dsrl/experiment/sweep/sweep.h"
 #include "dsrl/experiment/sweep/sweep_collect.h"
 #include "dsrl/experiment/sweep/sweep_run.h"

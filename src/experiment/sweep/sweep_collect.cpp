@@ -10,7 +10,7 @@
 
 #include "dsrl/core/archive.h"
 #include "dsrl/core/error.h"
-#include "dsrl/experiment/plot.h"
+#include "dsrl/experiment/plot/plot.h"
 #include "dsrl/run/directory.h"
 #include "dsrl/run/progress.h"
 

@@ -55,7 +55,7 @@ std::string collection_markdown(const Collection& collection);
 
 struct CollectFiles {
   std::vector<std::string> files;    ///< results.md, results.csv, results.json under SWEEP
-  std::vector<std::string> figures;  ///< SWEEP/<task>-curves.png (experiment/plot.h)
+  std::vector<std::string> figures;  ///< SWEEP/<task>-curves.png (experiment/plot/plot.h)
 };
 
 /// Writes SWEEP/results.{md,csv,json} and, if `plots` and some run has finished, the curves.

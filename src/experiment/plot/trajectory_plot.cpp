@@ -1,4 +1,4 @@
-#include "dsrl/experiment/trajectory_plot.h"
+#include "dsrl/experiment/plot/trajectory_plot.h"
 
 #include <fmt/format.h>
 #include <fmt/ranges.h>

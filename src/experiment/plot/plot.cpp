@@ -1,4 +1,4 @@
-#include "dsrl/experiment/plot.h"
+#include "dsrl/experiment/plot/plot.h"
 
 #include <fmt/format.h>
 #include <fmt/ranges.h>
