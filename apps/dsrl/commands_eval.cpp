@@ -16,8 +16,8 @@
 #include "dsrl/env/trajectory_csv.h"
 #include "dsrl/eval/optimal.h"
 #include "dsrl/eval/witness.h"
-#include "dsrl/verify/reach.h"
-#include "dsrl/run/evaluate.h"
+#include "dsrl/verify/reachability/reach.h"
+#include "dsrl/run/loaded_run.h"
 #include "dsrl/shield/closed_loop.h"
 #include "dsrl/task/registry.h"
 

@@ -10,9 +10,9 @@
 #include "command.h"
 #include "dsrl/core/error.h"
 #include "dsrl/task/registry.h"
-#include "dsrl/verify/certify.h"
-#include "dsrl/verify/falsify.h"
-#include "dsrl/verify/reach.h"
+#include "dsrl/verify/certification/certify.h"
+#include "dsrl/verify/falsification/falsify.h"
+#include "dsrl/verify/reachability/reach.h"
 #include "dsrl/verify/subject.h"
 
 namespace dsrl::cli {

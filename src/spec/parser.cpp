@@ -337,27 +337,25 @@ class Parser {
   }
 
   Item parse_or() {
-    const int begin = tok().pos;
-    Item first = parse_and();
-    if (!at_or()) return first;
-    std::vector<Formula> operands{need_formula(first)};
-    while (at_or()) {
-      advance();
-      operands.push_back(need_formula(parse_and()));
-    }
-    return make_formula(build(begin, [&] { return Formula::disjunction(std::move(operands)); }), begin);
+    return parse_associative(&Parser::at_or, &Parser::parse_and, &Formula::disjunction);
   }
 
   Item parse_and() {
+    return parse_associative(&Parser::at_and, &Parser::parse_until, &Formula::conjunction);
+  }
+
+  // One level of an associative operator: operands from `next`, joined while `at_operator`.
+  Item parse_associative(bool (Parser::*at_operator)() const, Item (Parser::*next)(),
+                         Formula (*combine)(std::vector<Formula>)) {
     const int begin = tok().pos;
-    Item first = parse_until();
-    if (!at_and()) return first;
+    Item first = (this->*next)();
+    if (!(this->*at_operator)()) return first;
     std::vector<Formula> operands{need_formula(first)};
-    while (at_and()) {
+    while ((this->*at_operator)()) {
       advance();
-      operands.push_back(need_formula(parse_until()));
+      operands.push_back(need_formula((this->*next)()));
     }
-    return make_formula(build(begin, [&] { return Formula::conjunction(std::move(operands)); }), begin);
+    return make_formula(build(begin, [&] { return combine(std::move(operands)); }), begin);
   }
 
   Item parse_until() {
@@ -568,26 +566,25 @@ class Parser {
   }
 
   Item parse_additive() {
-    const int begin = tok().pos;
-    Item left = parse_multiplicative();
-    while (tok().kind == Tok::Plus || tok().kind == Tok::Minus) {
-      Expr lhs = need_expr(left);
-      const ExprKind kind = tok().kind == Tok::Plus ? ExprKind::Add : ExprKind::Sub;
-      advance();
-      Expr rhs = need_expr(parse_multiplicative());
-      left = make_expr(build(begin, [&] { return Expr::binary(kind, lhs, rhs); }), begin);
-    }
-    return left;
+    return parse_left_binary(&Parser::parse_multiplicative, Tok::Plus, ExprKind::Add, Tok::Minus,
+                             ExprKind::Sub);
   }
 
   Item parse_multiplicative() {
+    return parse_left_binary(&Parser::parse_unary_minus, Tok::Star, ExprKind::Mul, Tok::Slash,
+                             ExprKind::Div);
+  }
+
+  // One level of left-associative arithmetic: operands from `next`, joined by either operator.
+  Item parse_left_binary(Item (Parser::*next)(), Tok first_token, ExprKind first_kind,
+                         Tok second_token, ExprKind second_kind) {
     const int begin = tok().pos;
-    Item left = parse_unary_minus();
-    while (tok().kind == Tok::Star || tok().kind == Tok::Slash) {
+    Item left = (this->*next)();
+    while (tok().kind == first_token || tok().kind == second_token) {
       Expr lhs = need_expr(left);
-      const ExprKind kind = tok().kind == Tok::Star ? ExprKind::Mul : ExprKind::Div;
+      const ExprKind kind = tok().kind == first_token ? first_kind : second_kind;
       advance();
-      Expr rhs = need_expr(parse_unary_minus());
+      Expr rhs = need_expr((this->*next)());
       left = make_expr(build(begin, [&] { return Expr::binary(kind, lhs, rhs); }), begin);
     }
     return left;

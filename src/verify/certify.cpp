@@ -1,4 +1,4 @@
-#include "dsrl/verify/certify.h"
+#include "dsrl/verify/certification/certify.h"
 
 #include <fmt/format.h>
 
@@ -13,7 +13,7 @@
 #include <queue>
 #include <thread>
 
-#include "closed_loop_internal.h"
+#include "certify_cell_internal.h"
 #include "dsrl/core/error.h"
 
 namespace dsrl::verify {

@@ -1,7 +1,7 @@
 // Sweeps: grids expanded to manifests, the manifest's checks, workers (skip, resume, locks,
 // failures, edited runs), Slurm scripts and the collection of results.
 
-#include "dsrl/experiment/sweep.h"
+#include "dsrl/experiment/sweep/sweep.h"
 
 #include <fcntl.h>
 #include <gtest/gtest.h>
@@ -17,9 +17,9 @@
 
 #include "dsrl/core/archive.h"
 #include "dsrl/core/error.h"
-#include "dsrl/experiment/sweep_collect.h"
-#include "dsrl/experiment/sweep_run.h"
-#include "dsrl/experiment/sweep_slurm.h"
+#include "dsrl/experiment/sweep/sweep_collect.h"
+#include "dsrl/experiment/sweep/sweep_run.h"
+#include "dsrl/experiment/sweep/sweep_slurm.h"
 #include "dsrl/run/directory.h"
 #include "dsrl/run/progress.h"
 #include "dsrl/run/train.h"
@@ -423,7 +423,7 @@ TEST(Collect, FinishedRunsAndTheMissingOnes) {
   EXPECT_EQ(c.runs[0].steps, 200);
   EXPECT_GT(c.runs[0].train_seconds, 0.0);
   const nlohmann::json record = run::RunDirectory(s.run_dir(3)).read_eval();
-  EXPECT_DOUBLE_EQ(c.runs[1].ds_rate, record.at("ds_rate").get<double>());
+  EXPECT_DOUBLE_EQ(c.runs[1].rates.ds_rate, record.at("ds_rate").get<double>());
   ASSERT_EQ(c.missing.size(), 2u);
   EXPECT_EQ(c.missing[0].index, 1u);
   EXPECT_EQ(c.missing[1].index, 2u);
