@@ -20,7 +20,7 @@
 #include <vector>
 
 #include "dsrl/controller/formats.h"
-#include "dsrl/controller/policy.h"
+#include "dsrl/controller/sac_export.h"
 #include "dsrl/eval/evaluate.h"
 #include "dsrl/eval/witness.h"
 #include "dsrl/shield/c_export.h"

@@ -12,7 +12,7 @@
 #include <string>
 #include <vector>
 
-#include "dsrl/shield/closed_loop.h"
+#include "dsrl/shield/shielded_episodes.h"
 #include "dsrl/task/registry.h"
 
 namespace {

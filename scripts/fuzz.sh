@@ -37,7 +37,9 @@ export FLAGS_STRING="${flags[*]}"
 formula_sources=(src/spec/*.cpp src/core/*.cpp)
 task_sources=(src/core/*.cpp src/plant/*.cpp src/task/*.cpp)
 run_sources=(src/core/*.cpp src/plant/*.cpp src/task/*.cpp src/spec/*.cpp src/reward/*.cpp
-             src/env/*.cpp src/nn/*.cpp src/agent/*.cpp src/run/config.cpp src/run/progress.cpp)
+             src/env/*.cpp src/nn/*.cpp src/agent/*.cpp src/eval/*.cpp
+             src/controller/sac_export.cpp src/controller/network.cpp
+             src/run/config.cpp src/run/agents.cpp src/run/guide.cpp src/run/progress.cpp)
 all_sources=$(printf '%s\n' "${formula_sources[@]}" "${task_sources[@]}" "${run_sources[@]}" \
               fuzz/formula_fuzz.cpp fuzz/task_fuzz.cpp fuzz/run_readers_fuzz.cpp | sort -u)
 echo "fuzz.sh: compiling with $clang"

@@ -18,7 +18,7 @@
 #include "dsrl/eval/witness.h"
 #include "dsrl/verify/reachability/reach.h"
 #include "dsrl/run/loaded_run.h"
-#include "dsrl/shield/closed_loop.h"
+#include "dsrl/shield/shielded_episodes.h"
 #include "dsrl/task/registry.h"
 
 namespace dsrl::cli {

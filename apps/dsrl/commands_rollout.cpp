@@ -22,7 +22,7 @@
 #include "dsrl/eval/evaluate.h"
 #include "dsrl/eval/record.h"
 #include "dsrl/run/controller.h"
-#include "dsrl/shield/closed_loop.h"
+#include "dsrl/shield/shielded_episodes.h"
 #include "dsrl/task/registry.h"
 
 namespace dsrl::cli {

@@ -17,7 +17,7 @@
 #include "dsrl/eval/record.h"
 #include "dsrl/env/trajectory_csv.h"
 #include "dsrl/run/controller.h"
-#include "dsrl/shield/closed_loop.h"
+#include "dsrl/shield/shielded_episodes.h"
 #include "dsrl/task/registry.h"
 #include "dsrl/task/toml.h"
 

@@ -29,7 +29,7 @@
 #include "dsrl/run/loaded_run.h"
 #include "dsrl/run/progress.h"
 #include "dsrl/run/train.h"
-#include "dsrl/shield/closed_loop.h"
+#include "dsrl/shield/shielded_episodes.h"
 #include "dsrl/task/registry.h"
 
 namespace dsrl::python {

@@ -8,7 +8,7 @@
 #include "dsrl/agent/dgpq.h"
 #include "dsrl/agent/dgpq_theorem.h"
 #include "dsrl/agent/sac_learner.h"
-#include "dsrl/controller/policy.h"
+#include "dsrl/controller/sac_export.h"
 #include "dsrl/core/error.h"
 #include "dsrl/run/guide.h"
 

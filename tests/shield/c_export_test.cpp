@@ -16,11 +16,11 @@
 #include "dsrl/controller/formats.h"
 #include "dsrl/controller/network_policy.h"
 #include "dsrl/core/error.h"
-#include "dsrl/controller/policy.h"
+#include "dsrl/controller/sac_export.h"
 #include "dsrl/eval/witness.h"
 #include "dsrl/plant/expression_c.h"
 #include "dsrl/plant/plant.h"
-#include "dsrl/shield/closed_loop.h"
+#include "dsrl/shield/shielded_episodes.h"
 #include "dsrl/task/registry.h"
 #include "dsrl/task/toml.h"
 

@@ -9,7 +9,7 @@
 #include <vector>
 
 #include "dsrl/core/error.h"
-#include "dsrl/shield/closed_loop.h"
+#include "dsrl/shield/shielded_episodes.h"
 #include "dsrl/task/registry.h"
 
 namespace dsrl::shield {

@@ -5,7 +5,7 @@
 #include <cmath>
 
 #include "dsrl/core/error.h"
-#include "dsrl/shield/closed_loop.h"
+#include "dsrl/shield/shielded_episodes.h"
 #include "dsrl/shield/disturbance.h"
 #include "eval/integrator_task.h"
 #include "shield/shield_internal.h"

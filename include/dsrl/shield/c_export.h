@@ -15,7 +15,7 @@
 #include <string_view>
 
 #include "dsrl/controller/formats.h"
-#include "dsrl/controller/policy.h"
+#include "dsrl/controller/sac_export.h"
 #include "dsrl/shield/shield.h"
 #include "dsrl/task/task.h"
 

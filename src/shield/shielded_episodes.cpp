@@ -1,4 +1,4 @@
-#include "dsrl/shield/closed_loop.h"
+#include "dsrl/shield/shielded_episodes.h"
 
 #include <fmt/format.h>
 #include <fmt/ranges.h>
