@@ -12,6 +12,7 @@
 #include "dsrl/env/rollout.h"
 #include "dsrl/env/env.h"
 #include "dsrl/plant/plant.h"
+#include "optimal_internal.h"
 
 namespace dsrl::eval {
 
@@ -29,11 +30,7 @@ bool replay_is_deadline_safe(const task::Task& task, int deadline, const Eigen::
                              const std::vector<int>& actions) {
   require(static_cast<int>(actions.size()) == deadline,
           fmt::format("replay: {} actions for a deadline of {}", actions.size(), deadline));
-  env::EnvConfig config;
-  config.reward = reward::RewardKind::ds_pac;
-  config.observation = env::ObservationKind::plain;
-  config.deadline = deadline;
-  env::Env env(task, config);
+  env::Env env = detail::judging_env(task, deadline, reward::RewardKind::ds_pac);
   return env::replay(env, s0, std::span<const int>(actions)).deadline_safe;
 }
 

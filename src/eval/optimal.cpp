@@ -124,15 +124,11 @@ std::optional<int> replay_deadline_safe(const task::Task& task, int deadline, co
   require(deadline >= 1, fmt::format("replay: deadline must be >= 1 (got {})", deadline));
   require(static_cast<int>(actions.size()) >= deadline,
           fmt::format("replay: {} actions for deadline {}", actions.size(), deadline));
-  env::EnvConfig config;
-  config.reward = reward::RewardKind::ds;
-  config.observation = env::ObservationKind::plain;
-  config.deadline = deadline;
   for (int j = 0; j < deadline; ++j)
     require(actions[j].size() == task.actions().dim(),
             fmt::format("replay: action {} has {} entries, the task takes {}", j + 1,
                         actions[j].size(), task.actions().dim()));
-  env::Env env(task, config);
+  env::Env env = detail::judging_env(task, deadline);
   const env::EpisodeSummary summary = env::replay(env, s0, std::span<const Vector>(actions));
   if (!summary.deadline_safe) return std::nullopt;
   return summary.reach_step;
@@ -244,13 +240,17 @@ void run_starts(Shooter& shooter, const task::Task& task, const Vector& s0, cons
   }
 }
 
-bool replay_stays_safe(const task::Task& task, int deadline, const Vector& s0,
-                       const std::vector<Vector>& actions) {
+env::Env judging_env(const task::Task& task, int deadline, reward::RewardKind reward) {
   env::EnvConfig config;
-  config.reward = reward::RewardKind::ds;
+  config.reward = reward;
   config.observation = env::ObservationKind::plain;
   config.deadline = deadline;
-  env::Env env(task, config);
+  return env::Env(task, config);
+}
+
+bool replay_stays_safe(const task::Task& task, int deadline, const Vector& s0,
+                       const std::vector<Vector>& actions) {
+  env::Env env = judging_env(task, deadline);
   const env::EpisodeSummary summary = env::replay(env, s0, std::span<const Vector>(actions));
   return !summary.collision_step && !summary.failure_step && summary.steps == deadline;
 }

@@ -12,6 +12,7 @@
 
 #include "dsrl/core/random.h"
 #include "dsrl/core/sets.h"
+#include "dsrl/env/env.h"
 #include "dsrl/eval/optimal.h"
 #include "dsrl/plant/plant.h"
 #include "dsrl/task/task.h"
@@ -177,6 +178,11 @@ Starts structured_starts(Shooter& shooter, const task::Task& task, const Vector&
 // reach_step) or the budget's end; adds the starts and iterations spent to result.
 void run_starts(Shooter& shooter, const task::Task& task, const Vector& s0, const Starts& starts,
                 Rng& rng, const SearchBudget& budget, Clock::time_point stop, PointResult& result);
+
+// The environment witness replays play: env::Env's judging of reach, collisions and failures on
+// plain observations; the reward (ds unless a discrete task needs ds-pac) is not read.
+env::Env judging_env(const task::Task& task, int deadline,
+                     reward::RewardKind reward = reward::RewardKind::ds);
 
 // The episode from s0 under `actions` (deadline entries) with env::Env's semantics, already
 // reached: true if no state 1..deadline is unsafe or outside the limits.

@@ -63,11 +63,7 @@ std::vector<Vector> shift_plan(std::span<const Vector> plan) {
 
 WitnessTrajectories witness_trajectories(const task::Task& task, const OptimalResult& result) {
   WitnessTrajectories out;
-  env::EnvConfig config;
-  config.reward = reward::RewardKind::ds;
-  config.observation = env::ObservationKind::plain;
-  config.deadline = result.deadline;
-  env::Env env(task, config);
+  env::Env env = detail::judging_env(task, result.deadline);
   for (std::size_t i = 0; i < result.per_point.size(); ++i) {
     const PointResult& p = result.per_point[i];
     if (p.status != PointStatus::witness) continue;
