@@ -25,20 +25,9 @@
 #include "dsrl/eval/witness.h"
 #include "dsrl/shield/c_export.h"
 #include "dsrl/task/registry.h"
+#include "shield_bench_tasks.h"
 
 namespace {
-
-const std::vector<std::string>& bench_tasks() {
-  static const std::vector<std::string> tasks = {
-      "dcmotor",
-      "attitude",
-      std::string(DSRL_SOURCE_DIR) + "/docs/examples/double-integrator.toml",
-      std::string(DSRL_SOURCE_DIR) + "/docs/examples/pendulum-swing.toml",
-      std::string(DSRL_SOURCE_DIR) + "/docs/examples/spring.toml",
-      std::string(DSRL_SOURCE_DIR) + "/docs/examples/two-mass-spring.toml",
-      std::string(DSRL_SOURCE_DIR) + "/docs/examples/unicycle.toml"};
-  return tasks;
-}
 
 // One static shield and two calls around it, so the benchmark needs no struct layout.
 const char* kDriver = R"C(
@@ -61,7 +50,7 @@ double thread_seconds() {
 
 // args: task index
 void BM_CShieldStep(benchmark::State& state) {
-  const dsrl::task::Task task = dsrl::task::load_task(bench_tasks()[static_cast<std::size_t>(state.range(0))]);
+  const dsrl::task::Task task = dsrl::task::load_task(shield_bench_tasks()[static_cast<std::size_t>(state.range(0))]);
   dsrl::env::EnvConfig config;
   config.observation = dsrl::env::ObservationKind::rmdp_compact;
   const dsrl::env::Env env(task, config);
@@ -129,6 +118,6 @@ void BM_CShieldStep(benchmark::State& state) {
   std::error_code ignored;
   std::filesystem::remove_all(dir, ignored);
 }
-BENCHMARK(BM_CShieldStep)->DenseRange(0, 6)->Iterations(16)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_CShieldStep)->DenseRange(0, shield_bench_task_count() - 1)->Iterations(16)->Unit(benchmark::kMillisecond);
 
 }  // namespace

@@ -14,24 +14,13 @@
 
 #include "dsrl/shield/shielded_episodes.h"
 #include "dsrl/task/registry.h"
+#include "shield_bench_tasks.h"
 
 namespace {
 
-const std::vector<std::string>& bench_tasks() {
-  static const std::vector<std::string> tasks = {
-      "dcmotor",
-      "attitude",
-      std::string(DSRL_SOURCE_DIR) + "/docs/examples/double-integrator.toml",
-      std::string(DSRL_SOURCE_DIR) + "/docs/examples/pendulum-swing.toml",
-      std::string(DSRL_SOURCE_DIR) + "/docs/examples/spring.toml",
-      std::string(DSRL_SOURCE_DIR) + "/docs/examples/two-mass-spring.toml",
-      std::string(DSRL_SOURCE_DIR) + "/docs/examples/unicycle.toml"};
-  return tasks;
-}
-
 // args: task index, controller (0 random, 1 zero)
 void BM_ShieldStep(benchmark::State& state) {
-  const dsrl::env::Env env(dsrl::task::load_task(bench_tasks()[static_cast<std::size_t>(state.range(0))]),
+  const dsrl::env::Env env(dsrl::task::load_task(shield_bench_tasks()[static_cast<std::size_t>(state.range(0))]),
                            dsrl::env::EnvConfig{});
   const std::vector<dsrl::Vector> states = dsrl::eval::evaluation_states(env.task(), 16, 7);
   dsrl::Rng actions(3), rng(1);
@@ -66,7 +55,7 @@ void BM_ShieldStep(benchmark::State& state) {
   state.SetLabel(env.task().name() + (state.range(1) == 0 ? ", random controller" : ", zero controller"));
 }
 BENCHMARK(BM_ShieldStep)
-    ->ArgsProduct({{0, 1, 2, 3, 4, 5, 6}, {0, 1}})
+    ->ArgsProduct({benchmark::CreateDenseRange(0, shield_bench_task_count() - 1, 1), {0, 1}})
     ->Iterations(16)
     ->Unit(benchmark::kMillisecond);
 
