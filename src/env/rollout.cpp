@@ -25,21 +25,27 @@ void Trajectory::clear() {
   intervened.clear();
 }
 
+void Trajectory::start(const Env& env) {
+  clear();
+  states.push_back(env.state());
+  marks.push_back(mark_state(env.task(), env.state()));
+}
+
+void Trajectory::record(const Env& env, double reward) {
+  actions.push_back(env.last_input());
+  rewards.push_back(reward);
+  states.push_back(env.produced_state());
+  marks.push_back(mark_state(env.task(), env.produced_state()));
+}
+
 namespace {
 
 void record_start(const Env& env, Trajectory* t) {
-  if (t == nullptr) return;
-  t->clear();
-  t->states.push_back(env.state());
-  t->marks.push_back(mark_state(env.task(), env.state()));
+  if (t != nullptr) t->start(env);
 }
 
 void record_step(const Env& env, double reward, Trajectory* t) {
-  if (t == nullptr) return;
-  t->actions.push_back(env.last_input());
-  t->rewards.push_back(reward);
-  t->states.push_back(env.produced_state());
-  t->marks.push_back(mark_state(env.task(), env.produced_state()));
+  if (t != nullptr) t->record(env, reward);
 }
 
 }  // namespace

@@ -73,8 +73,8 @@ task::Task disturbed_task(const task::Task& task, const Disturbance& disturbance
   Rng rng(disturbance.seed);
   for (std::uint64_t i = 0; i < stream; ++i) rng.split();
   Rng episode = rng.split();
-  task::TaskDefinition d = detail::definition_of(task);
-  std::unique_ptr<plant::Plant> inner = task.plant().clone();
+  task::TaskDefinition d = task.definition();
+  std::unique_ptr<plant::Plant> inner = std::move(d.plant);
   if (const auto* linear = dynamic_cast<const plant::LinearPlant*>(&task.plant());
       linear && disturbance.parameters > 0.0) {
     inner = std::make_unique<plant::LinearPlant>(perturbed(linear->A(), disturbance.parameters, episode),

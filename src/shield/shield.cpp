@@ -133,7 +133,7 @@ task::Task conservative_task(const task::Task& task, double margin) {
   if (margin == 0.0) return task;
   require_euclidean(task.target(), "target");
   for (const Region& u : task.unsafe()) require_euclidean(u, "unsafe set");
-  task::TaskDefinition d = detail::definition_of(task);
+  task::TaskDefinition d = task.definition();
   // The judging task's STL spec is derived from its own sets.
   d.spec.clear();
   d.unsafe.clear();

@@ -33,9 +33,8 @@ ShieldedEpisode run_episode(const env::Env& prototype, env::Policy& controller, 
   }
   const int T = prototype.deadline();
   env::Trajectory& path = out.trajectory;
+  path.start(episode);
   path.states.reserve(static_cast<std::size_t>(T) + 1);
-  path.states.push_back(episode.state());
-  path.marks.push_back(env::mark_state(prototype.task(), episode.state()));
   out.checks.reserve(static_cast<std::size_t>(T));
   Matrix observation(prototype.observation_dim(), 1), action(prototype.action_dim(), 1);
   while (!episode.episode_done()) {
@@ -52,10 +51,7 @@ ShieldedEpisode run_episode(const env::Env& prototype, env::Policy& controller, 
       out.checks.push_back(Check::pass);
       r = episode.step(action.col(0));
     }
-    path.actions.push_back(episode.last_input());
-    path.rewards.push_back(r.reward);
-    path.states.push_back(episode.produced_state());
-    path.marks.push_back(env::mark_state(prototype.task(), episode.produced_state()));
+    path.record(episode, r.reward);
   }
   out.episode = episode.summary();
   if (shield) {

@@ -205,12 +205,13 @@ Task::Task(TaskDefinition definition) : d_(std::move(definition)) {
   observation_box_.emplace(low, high, "observation box");
 }
 
-Task::Task(const Task& other)
-    : d_{other.d_.name,        other.d_.description, other.d_.plant->clone(),
-         other.d_.actions,     other.d_.initial,     other.d_.target,
-         other.d_.unsafe,      other.d_.deadline,    other.d_.deadlines,
-         other.d_.state_limit, other.d_.spec,        other.d_.features},
-      observation_box_(other.observation_box_) {}
+TaskDefinition Task::definition() const {
+  return TaskDefinition{d_.name,        d_.description, d_.plant->clone(), d_.actions,
+                        d_.initial,     d_.target,      d_.unsafe,         d_.deadline,
+                        d_.deadlines,   d_.state_limit, d_.spec,           d_.features};
+}
+
+Task::Task(const Task& other) : d_(other.definition()), observation_box_(other.observation_box_) {}
 
 Task& Task::operator=(const Task& other) {
   if (this != &other) *this = Task(other);

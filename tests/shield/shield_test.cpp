@@ -20,7 +20,7 @@ task::Task integrator(int deadline) { return eval::testing::integrator_task(dead
 // The same with an unsafe box [-3.5, -2.5], an unsafe ball of radius 1.5 around -10 and the state
 // limit [-20, 20].
 task::Task walled_integrator() {
-  task::TaskDefinition d = detail::definition_of(integrator(12));
+  task::TaskDefinition d = integrator(12).definition();
   d.unsafe = {Region(Box(make_vector({-3.5}), make_vector({-2.5}))), Region(Ball(make_vector({-10}), 1.5))};
   d.state_limit = Box(make_vector({-20}), make_vector({20}));
   return task::Task(std::move(d));

@@ -32,6 +32,10 @@ struct Trajectory {
   /// Empty where no shield acted.
   std::vector<bool> intervened;
   void clear();
+  /// Starts the trajectory (cleared) at env's current state.
+  void start(const Env& env);
+  /// Adds env's last step: its input, `reward` and the state the plant produced.
+  void record(const Env& env, double reward);
 };
 
 /// Buffers of a batched rollout, sized once for `capacity` environments and reused.

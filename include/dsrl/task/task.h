@@ -109,6 +109,10 @@ class Task {
   /// half-width 1. Always bounded.
   const Box& observation_box() const { return *observation_box_; }
 
+  /// The definition this task was built from (its plant cloned): to build a variant that differs
+  /// in a few fields.
+  TaskDefinition definition() const;
+
   /// True if x is finite and inside the state limit (if any).
   bool within_limits(const Eigen::Ref<const Vector>& x) const;
   /// True if x lies in some unsafe set.
