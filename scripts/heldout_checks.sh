@@ -41,7 +41,7 @@ for entry in two-mass-spring:21,25 pendulum-swing:50,60; do
   name=${entry%%:*} deadlines=${entry#*:}
   for obs in rmdp rmdp-compact; do
     "$dsrl" compare --task "docs/examples/$name.toml" --deadlines "$deadlines" --rewards ds \
-      --seeds 3 --seed 1 --budget quick --obs "$obs" --jobs "$jobs" --out "$out/$name-$obs" \
+      --seeds 3 --seed 1 --budget quick --obs "$obs" --guide none --jobs "$jobs" --out "$out/$name-$obs" \
       --json > "$out/$name-$obs.json"
   done
   for T in ${deadlines//,/ }; do

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The evidence behind docs/TRAINING.md: `dsrl train` with its defaults (nothing but task, reward,
+# The evidence behind docs/TRAINING.md: `dsrl train` with its unguided defaults (nothing but task, reward,
 # observation and seed given) on built-in tasks and the example task files, each run evaluated on
 # 1000 initial states, beside the bracket on the best achievable rate P*.
 # Usage: scripts/training_defaults.sh OUT [SEEDS] [OBS]
@@ -23,7 +23,7 @@ for task in "${tasks[@]}"; do
     for seed in $seeds; do
       run="$out/$name-$obs-$seed"
       # A run without a policy was killed before its first checkpoint: train it again.
-      [ -f "$run/policy.dsrl" ] || "$dsrl" train --task "$task" --obs "$obs" --seed "$seed" \
+      [ -f "$run/policy.dsrl" ] || "$dsrl" train --task "$task" --obs "$obs" --seed "$seed" --guide none \
         --overwrite --out "$run" --json > "$run.train.json"
       "$dsrl" eval --run "$run" --points 1000 --seed 20240 --json > "$run.eval.json"
     done

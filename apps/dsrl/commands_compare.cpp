@@ -12,13 +12,15 @@
 #include "dsrl/core/archive.h"
 #include "dsrl/core/error.h"
 #include "dsrl/experiment/paper/reproduce.h"
+#include "dsrl/run/config.h"
 #include "dsrl/task/registry.h"
 
 namespace dsrl::cli {
 namespace {
 
 struct CompareOptions {
-  std::string task, out, budget = "quick", deadlines, rewards = "ds,stl,distance", obs, stl_variant;
+  std::string task, out, budget = "quick", deadlines, rewards = "ds,stl,distance", obs, stl_variant,
+      guide = run::RunConfig{}.guide;
   int seeds = 3, jobs = 1, optimal_points = 0;
   std::uint64_t seed = 0;
   std::int64_t steps = 0;
@@ -41,6 +43,7 @@ void run_compare(const CompareOptions& c) {
   if (c.steps > 0) o.steps = c.steps;
   if (c.optimal_points > 0) o.optimal_points = c.optimal_points;
   if (!c.stl_variant.empty()) o.stl_variant = c.stl_variant;
+  o.guide = c.guide;
   o.plot = !c.no_plot;
   o.progress = !c.json;
   o.plan_only = c.plan_only;
@@ -81,6 +84,10 @@ void add_compare(CLI::App& app) {
   cmd->add_option("--seeds", c->seeds, "Training seeds per cell")
       ->capture_default_str()
       ->check(CLI::PositiveNumber);
+  cmd->add_option("--guide", c->guide,
+                  "auto (as dsrl train: SAC taught by witnesses, unguided where none is found), "
+                  "witnesses or none (the paper's method, as dsrl reproduce)")
+      ->capture_default_str();
   cmd->add_option("--budget", c->budget, "quick or paper (docs/TRAINING.md)")->capture_default_str();
   cmd->add_option("--jobs", c->jobs, "Runs in parallel (threads)")
       ->capture_default_str()

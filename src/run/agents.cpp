@@ -23,7 +23,7 @@ constexpr std::string_view kSacDefaults[] = {"target-entropy"};
 void validate_sac(const RunConfig& config) { sac_settings(config).validate(); }
 
 void resolve_sac(RunConfig& config, const task::Task& task) {
-  if (!config.target_entropy) config.target_entropy = -static_cast<double>(task.actions().dim());
+  if (!config.target_entropy) config.target_entropy = default_target_entropy(config, task);
 }
 
 std::unique_ptr<agent::Learner> make_sac(const RunConfig& config, const env::Env& env,

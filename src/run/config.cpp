@@ -245,9 +245,9 @@ void RunConfig::validate() const {
   // The learner's own checks (SAC's threads, batch, ...; DGPQ's observation size) run when it is
   // built; the ones that need nothing but the config run here, so a bad value fails before a task
   // is loaded.
-  require(guide == "none" || guide == "witnesses", "guide must be none or witnesses (got '{}')",
-          guide);
-  if (guide != "none" && !learner.guided) {
+  require(guide == "auto" || guide == "none" || guide == "witnesses",
+          "guide must be auto, none or witnesses (got '{}')", guide);
+  if (guide == "witnesses" && !learner.guided) {
     std::vector<std::string_view> guided;
     for (const AgentDescriptor& a : agents())
       if (a.guided) guided.push_back(a.name);
@@ -271,6 +271,7 @@ RunConfig resolved(const RunConfig& config, const task::Task& task) {
     c.termination_penalty = true;
   c.gamma = gamma_or_default(c);
   const AgentDescriptor& agent = agent_descriptor(c.agent);
+  if (c.guide == "auto") c.guide = agent.guided ? "witnesses" : "none";
   if (!c.eval_every) c.eval_every = agent.default_eval_every;
   agent.resolve(c, task);
   return c;
@@ -372,9 +373,14 @@ env::EnvConfig env_config(const RunConfig& c) {
   return e;
 }
 
+double default_target_entropy(const RunConfig& c, const task::Task& task) {
+  const double per_input = c.guide == "witnesses" ? -2.0 : -1.0;
+  return per_input * static_cast<double>(task.actions().dim());
+}
+
 agent::SacConfig sac_config(const RunConfig& c, const task::Task& task) {
   agent::SacConfig s = sac_settings(c);
-  if (!s.target_entropy) s.target_entropy = -static_cast<double>(task.actions().dim());
+  if (!s.target_entropy) s.target_entropy = default_target_entropy(c, task);
   return s;
 }
 

@@ -16,6 +16,15 @@ namespace fs = std::filesystem;
 
 namespace {
 
+// A stored config was resolved before it was written; one without a guide (DGPQ's, or a SAC run's
+// from before guides existed) is unguided, not the default auto.
+RunConfig stored_config_base() {
+  RunConfig base;
+  base.guide = "none";
+  return base;
+}
+
+
 constexpr std::string_view kCheckpointMagic = "DSRLCKPT";
 constexpr std::string_view kPolicyMagic = "DSRLPLCY";
 
@@ -73,7 +82,7 @@ RunConfig RunDirectory::read_config() const {
     throw Error(problem);
   if (!has_config())
     throw Error(fmt::format("{}: no config.toml (is it a run directory of dsrl train?)", path_));
-  return read_config_file(config_path());
+  return read_config_file(config_path(), stored_config_base());
 }
 
 void RunDirectory::write_task(const task::Task& task) const {
@@ -133,7 +142,7 @@ std::string RunDirectory::read_checkpoint(const RunConfig& config, agent::Learne
   const std::string payload =
       read_archive_file(checkpoint_path(), kCheckpointMagic, kCheckpointVersion);
   ArchiveReader in(payload, checkpoint_path());
-  const RunConfig stored = from_toml(in.get_string("config"), checkpoint_path());
+  const RunConfig stored = from_toml(in.get_string("config"), checkpoint_path(), stored_config_base());
   const std::vector<std::string> diffs = result_differences(stored, config);
   if (!diffs.empty())
     throw Error(fmt::format("{}: belongs to another run (checkpoint vs now: {})",

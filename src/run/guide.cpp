@@ -70,12 +70,14 @@ DemonstrationSearch search_demonstrations(const RunConfig& config, const task::T
   }
   out.seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  require(!out.demonstrations.empty(),
-          "train: --guide witnesses found no witness on {} states of task '{}' at T = {} ({} "
-          "starts of {} iterations each); raise --guide-points, --guide-starts or "
-          "--guide-iterations, or train with --guide none",
-          out.points, task.name(), *config.deadline, config.guide_starts, config.guide_iterations);
   return out;
+}
+
+std::string no_witness_text(const RunConfig& config, const task::Task& task, int points) {
+  return fmt::format("the witness search found no witness on {} states of task '{}' at T = {} "
+                     "({} starts of {} iterations each)",
+                     points, task.name(), *config.deadline, config.guide_starts,
+                     config.guide_iterations);
 }
 
 agent::SacGuide sac_guide(const RunConfig& config, const task::Task& task,

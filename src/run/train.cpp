@@ -195,12 +195,33 @@ TrainSummary train(const RunConfig& given, const RunDirectory& dir, const TrainO
           "train: --resume continues the run in {}, --overwrite replaces it: give one", dir.path());
   const RunTask run_task =
       options.resume ? dir.read_task(given) : RunTask{task::load_task(given.task), {}};
-  const RunConfig config = resolved(given, run_task.task);
+  // A resumed run goes on as it started: guided, or unguided because no witness was found.
+  RunConfig chosen = given;
+  if (options.resume && given.guide == "auto" && dir.has_config())
+    chosen.guide = dir.read_config().guide;
+  RunConfig config = resolved(chosen, run_task.task);
   const env::Env env(run_task.task, env_config(config));
   // A fresh guided run searches its witnesses first (in its wall time); a resumed one has them in
   // its checkpoint.
   DemonstrationSearch search;
-  if (config.guide == "witnesses" && !options.resume) search = search_demonstrations(config, env.task());
+  std::vector<std::string> notes;
+  if (config.guide == "witnesses" && !options.resume) {
+    search = search_demonstrations(config, env.task());
+    if (search.demonstrations.empty()) {
+      const std::string none = no_witness_text(config, env.task(), search.points);
+      require(given.guide == "auto",
+              "train: --guide witnesses: {}; raise --guide-points, --guide-starts or "
+              "--guide-iterations, or train with --guide none",
+              none);
+      chosen.guide = "none";
+      config = resolved(chosen, run_task.task);
+      notes.push_back(fmt::format("--guide auto: {}, so this run is not guided (as with --guide "
+                                  "none, the paper's method); --guide-points, --guide-starts or "
+                                  "--guide-iterations search further",
+                                  none));
+    }
+  }
+  const int witnesses = static_cast<int>(search.demonstrations.size());
   std::unique_ptr<agent::Learner> learner =
       make_learner(config, env, std::move(search.demonstrations));
   const AgentDescriptor& descriptor = agent_descriptor(config.agent);
@@ -263,8 +284,10 @@ TrainSummary train(const RunConfig& given, const RunDirectory& dir, const TrainO
   s.metrics = keeper.last_metrics();
   s.guide_points = search.points;
   s.guide_s = search.seconds;
+  s.guide_witnesses = witnesses;
   AgentReport report = descriptor.report(config, env, s.metrics);
-  s.notes = std::move(report.notes);
+  s.notes = std::move(notes);
+  s.notes.insert(s.notes.end(), report.notes.begin(), report.notes.end());
   s.assumptions = std::move(report.assumptions);
   return s;
 }
@@ -285,7 +308,8 @@ nlohmann::json to_json(const TrainSummary& s) {
                       {"peak_ds_rate", s.peak_ds_rate},
                       {"peak_at", s.peak_at},
                       {"guide_points", s.guide_points},
-                      {"guide_s", s.guide_s}};
+                      {"guide_s", s.guide_s},
+                      {"guide_witnesses", s.guide_witnesses}};
   for (const auto& [name, value] : s.metrics) j[name] = value;
   if (!s.assumptions.empty()) j["assumptions"] = s.assumptions;
   if (!s.notes.empty()) j["notes"] = s.notes;

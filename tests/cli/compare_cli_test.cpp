@@ -54,9 +54,11 @@ TEST(CompareCli, UserTaskFileRewardsByDeadlines) {
   EXPECT_EQ(cells, expected);
   ASSERT_EQ(j.at("optimal").size(), 2u);  // one P* bracket per deadline
   // It says what it uses: the tiny budget evaluates runs on 100 states and caps P* at 50 (linear).
+  // compare trains as dsrl train does, guided where witnesses are found.
   EXPECT_EQ(j.at("setup"), "ds on rmdp-compact, distance on plain; train's default observation is "
-                           "rmdp-compact; each run evaluated on 100 states (seed 20240); P* bracketed "
-                           "on the first 50 of them (the tiny budget's cap for this plant)");
+                           "rmdp-compact; guided by witnesses where found (auto); each run "
+                           "evaluated on 100 states (seed 20240); P* bracketed on the first 50 of "
+                           "them (the tiny budget's cap for this plant)");
   for (const auto& star : j.at("optimal")) EXPECT_EQ(star.at("points"), 50);
   for (const char* file : {"compare.md", "compare.csv", "compare.json"})
     EXPECT_TRUE(std::filesystem::exists(dir + "/" + file)) << file;

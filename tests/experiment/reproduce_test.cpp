@@ -73,9 +73,9 @@ TEST(Comparison, UsesTrainsObservationAndSaysWhatItUses) {
   EXPECT_EQ(optimal_points(o, task::builtin_task("attitude")), 300);
   o.cells = comparison_cells("attitude", {20}, {"ds", "distance"});
   EXPECT_EQ(describe_setup(o),
-            "ds on rmdp-compact, distance on plain; train's default observation is rmdp-compact; each "
-            "run evaluated on 1000 states (seed 20240); P* bracketed on the first 300 of them (the "
-            "quick budget's cap for this plant)");
+            "ds on rmdp-compact, distance on plain; train's default observation is rmdp-compact; "
+            "unguided (the paper's method); each run evaluated on 1000 states (seed 20240); P* "
+            "bracketed on the first 300 of them (the quick budget's cap for this plant)");
   o.optimal_points = 1000;
   EXPECT_EQ(optimal_points(o, task::builtin_task("attitude")), 1000);
   EXPECT_NE(describe_setup(o).find("P* bracketed on 1000 states"), std::string::npos) << describe_setup(o);

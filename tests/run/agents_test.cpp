@@ -60,7 +60,9 @@ TEST(Agents, FieldsBelongToTheirAgent) {
   EXPECT_TRUE(field_applies(FieldScope::common, c));
   EXPECT_TRUE(field_applies(FieldScope::sac, c));
   EXPECT_FALSE(field_applies(FieldScope::dgpq, c));
-  EXPECT_FALSE(field_applies(FieldScope::guided, c));  // guide = none
+  EXPECT_TRUE(field_applies(FieldScope::guided, c));  // guide = auto, the default
+  c.guide = "none";
+  EXPECT_FALSE(field_applies(FieldScope::guided, c));
   c.guide = "witnesses";
   EXPECT_TRUE(field_applies(FieldScope::guided, c));
   c.agent = "dgpq";
@@ -68,6 +70,8 @@ TEST(Agents, FieldsBelongToTheirAgent) {
   EXPECT_TRUE(field_applies(FieldScope::dgpq, c));
   EXPECT_FALSE(field_applies(FieldScope::guided, c));
   EXPECT_THROW(c.validate(), InvalidArgument);  // witnesses guide SAC only
+  c.guide = "auto";
+  EXPECT_NO_THROW(c.validate());  // auto is no guide for DGPQ
   c.agent = "ppo";
   EXPECT_TRUE(field_applies(FieldScope::common, c));
   EXPECT_FALSE(field_applies(FieldScope::sac, c));

@@ -19,6 +19,7 @@
 #include "dsrl/core/output_directory.h"
 #include "dsrl/run/loaded_run.h"
 #include "dsrl/run/progress.h"
+#include "dsrl/task/registry.h"
 #include "support/scratch.h"
 
 namespace dsrl::run {
@@ -36,6 +37,7 @@ RunConfig pendulum_config() {
   c.eval_points = 3;
   c.checkpoint_every = 0;  // a checkpoint at every evaluation
   c.seed = 5;
+  c.guide = "none";  // the run directory of the learner alone (guided runs: guided_config)
   return c;
 }
 
@@ -538,15 +540,18 @@ TEST(Train, GuidedRunRefusesATaskWithoutWitnessesAndAZeroBudget) {
   EXPECT_THROW(unknown.validate(), InvalidArgument);
 }
 
-// An unguided run's config and identity do not mention the guide's fields (they are what they
-// were before guides existed); a guided run's carry all of them and read back.
+// An unguided run's config and identity hold guide = "none" and none of the guide's settings; a
+// guided run's carry all of them and read back. A stored config is resolved, so guide = "none"
+// reads back as none, not as the default auto.
 TEST(Train, GuideFieldsBelongToGuidedRunsOnly) {
   RunConfig unguided = guided_config();
   unguided.guide = "none";
   unguided.bc_weight = 7.0;  // not used, so not part of the run
   const std::string text = to_toml(unguided);
-  for (const char* key : {"guide", "demo-share", "bc-weight", "corrections"})
+  EXPECT_NE(text.find("\nguide = \"none\""), std::string::npos) << text;
+  for (const char* key : {"guide-points", "demo-share", "bc-weight", "corrections"})
     EXPECT_EQ(text.find(std::string("\n") + key + " ="), std::string::npos) << key;
+  EXPECT_EQ(from_toml(text, "test").guide, "none");
   RunConfig plain = unguided;
   plain.bc_weight = RunConfig{}.bc_weight;
   EXPECT_EQ(identity_hash(unguided), identity_hash(plain));
@@ -557,6 +562,63 @@ TEST(Train, GuideFieldsBelongToGuidedRunsOnly) {
   const RunConfig back = from_toml(guided_text, "test");
   EXPECT_EQ(back.guide, "witnesses");
   EXPECT_EQ(back.guide_points, 8);
+}
+
+// A run directory from before guides existed has no guide in its config.toml: it is unguided.
+TEST(Train, AStoredConfigWithoutAGuideIsUnguided) {
+  RunConfig old = guided_config();
+  old.guide = "none";
+  std::string text = to_toml(old);
+  const std::size_t line = text.find("\nguide = ");
+  ASSERT_NE(line, std::string::npos);
+  text.erase(line, text.find('\n', line + 1) - line);
+  const RunDirectory dir(testing::make_temp_dir());
+  std::ofstream(dir.config_path()) << text;
+  EXPECT_EQ(dir.read_config().guide, "none");
+  EXPECT_EQ(from_toml(text, "a config file").guide, "auto");  // a user's file: the default
+}
+
+// The default guide is auto: SAC is taught by witnesses, DGPQ is not.
+TEST(Train, TheDefaultGuideIsWitnessesForSacAndNoneForDgpq) {
+  EXPECT_EQ(RunConfig{}.guide, "auto");
+  RunConfig sac;
+  sac.task = "dcmotor";
+  EXPECT_EQ(resolved(sac, task::load_task("dcmotor")).guide, "witnesses");
+  RunConfig dgpq;
+  dgpq.task = "dcmotor-discrete";
+  dgpq.agent = "dgpq";
+  EXPECT_EQ(resolved(dgpq, task::load_task("dcmotor-discrete")).guide, "none");
+  // A guided run's entropy target is -2 per input, an unguided one's SB3's -1; a given one wins.
+  const task::Task attitude = task::load_task("attitude");  // three torques
+  sac.task = "attitude";
+  EXPECT_EQ(resolved(sac, attitude).target_entropy, -6.0);
+  sac.guide = "none";
+  EXPECT_EQ(resolved(sac, attitude).target_entropy, -3.0);
+  sac.guide = "witnesses";
+  sac.target_entropy = -0.5;
+  EXPECT_EQ(resolved(sac, attitude).target_entropy, -0.5);
+}
+
+// Where the default guide finds no witness, the run trains unguided and says so in one note; its
+// config.toml says none, so a resumed run goes on unguided.
+TEST(Train, TheDefaultGuideFallsBackToUnguidedWhereNoWitnessIsFound) {
+  RunConfig c = guided_config();
+  c.guide = "auto";
+  c.deadline = 1;  // the DC motor reaches nothing in one step
+  const RunDirectory dir(testing::make_temp_dir());
+  const TrainSummary s = train(c, dir, quiet());
+  ASSERT_FALSE(s.notes.empty());
+  EXPECT_NE(s.notes.front().find("found no witness"), std::string::npos) << s.notes.front();
+  EXPECT_NE(s.notes.front().find("not guided"), std::string::npos) << s.notes.front();
+  EXPECT_EQ(s.guide_witnesses, 0);
+  EXPECT_EQ(dir.read_config().guide, "none");
+  const ProgressTable t = read_progress(dir.progress_path());
+  EXPECT_FALSE(t.has_column("demo_transitions"));
+  c.steps = 900;
+  TrainOptions resume = quiet();
+  resume.resume = true;
+  EXPECT_NO_THROW(train(c, dir, resume));
+  EXPECT_EQ(dir.read_config().guide, "none");
 }
 
 }  // namespace

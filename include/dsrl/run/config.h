@@ -27,8 +27,9 @@
 namespace dsrl::run {
 
 enum class FieldRole { result, budget, operational };
-/// Which learner a field belongs to (or both); `guided`: SAC runs with guide = witnesses only (so
-/// that an unguided run's config.toml and identity are what they were before guides existed).
+/// Which learner a field belongs to (or both); `guided`: SAC runs that are taught (guide other
+/// than none) only, so that an unguided run's config.toml holds no guide settings but
+/// guide = "none", which a stored config needs since the default is auto.
 enum class FieldScope { common, sac, dgpq, guided };
 
 struct FieldInfo {
@@ -76,9 +77,13 @@ struct RunConfig {
   int gradient_steps = 1;
   double ent_coef = 1.0;
   bool fixed_ent_coef = false;
-  std::optional<double> target_entropy;  ///< default: -dim(A)
+  /// default: -dim(A) (SB3's), -2 dim(A) for a guided run (default_target_entropy)
+  std::optional<double> target_entropy;
   // SAC taught by witnesses (docs/TRAINING.md, "Guided training"; run/guide.h).
-  std::string guide = "none";  ///< none (the paper's method) or witnesses
+  /// auto (the default: witnesses for a learner that can be taught, SAC, and none for the others;
+  /// a run that finds no witness trains unguided with a note), none (the paper's method) or
+  /// witnesses (no witness found is an error). resolved() turns auto into one of the other two.
+  std::string guide = "auto";
   int guide_points = 200;      ///< initial states the witnesses are searched on
   int guide_starts = 12;       ///< search budget per state: optimisation starts
   int guide_iterations = 150;  ///< and gradient iterations per start
@@ -188,12 +193,15 @@ void visit_fields(Config& c, Visitor&& v) {
   v(FieldInfo{"ent-coef", "Initial entropy coefficient", R::result, S::sac}, c.ent_coef);
   v(FieldInfo{"fixed-ent-coef", "Keep the entropy coefficient at --ent-coef", R::result, S::sac},
     c.fixed_ent_coef);
-  v(FieldInfo{"target-entropy", "Target entropy (default: -dim(A))", R::result, S::sac},
+  v(FieldInfo{"target-entropy",
+              "Target entropy (default: -dim(A); -2 dim(A) when guided by witnesses)", R::result,
+              S::sac},
     c.target_entropy);
   v(FieldInfo{"guide",
-              "none (the paper's method) or witnesses: taught by dsrl optimal's witnesses "
+              "auto (witnesses for SAC, unguided where none is found; none for DGPQ), none (the "
+              "paper's method) or witnesses: taught by dsrl optimal's witnesses "
               "(docs/TRAINING.md)",
-              R::result, S::guided},
+              R::result, S::sac},
     c.guide);
   v(FieldInfo{"guide-points", "witnesses: initial states the witnesses are searched on",
               R::result, S::guided},
@@ -292,10 +300,16 @@ std::vector<std::string> result_differences(const RunConfig& a, const RunConfig&
 
 /// What the run trains on, built from a (resolved) config and its task.
 env::EnvConfig env_config(const RunConfig& config);
-/// The SAC settings of a config, but for the target entropy's default (-dim(A), which needs the
-/// task): sac_config() fills it.
+/// The SAC settings of a config, but for the target entropy's default (which needs the task):
+/// sac_config() fills it.
 agent::SacConfig sac_settings(const RunConfig& config);
 agent::SacConfig sac_config(const RunConfig& config, const task::Task& task);
+/// SAC's target entropy where the config gives none: SB3's -dim(A), or -2 dim(A) for a run guided
+/// by witnesses. The entropy of SAC's squashed action falls as its mean nears a face of the action
+/// box, so the entropy target holds the actions off the faces; the witnesses a guided run imitates
+/// hold inputs at the bounds (bang-bang) where that is what reaches in time, and its exploration
+/// comes from the demonstrations as much as from entropy (docs/TRAINING.md, "Guided training").
+double default_target_entropy(const RunConfig& config, const task::Task& task);
 agent::DgpqConfig dgpq_config(const RunConfig& config);
 
 }  // namespace dsrl::run

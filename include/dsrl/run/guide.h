@@ -6,6 +6,7 @@
 // guide-starts and guide-iterations; it has no wall-clock limit, so a run stays a function of its
 // config and seed.
 
+#include <string>
 #include <vector>
 
 #include "dsrl/agent/sac_guide.h"
@@ -22,9 +23,14 @@ struct DemonstrationSearch {
 
 /// Witnesses on config.guide_points states drawn from the task's initial box (a stream of its own
 /// split from config.seed), at the config's deadline, on two threads (the result does not depend
-/// on them). `config` must be resolved.
-/// @throws InvalidArgument if no witness is found (one line that says what to change).
+/// on them). `config` must be
+/// resolved. Finding no witness is not an error here: train() decides (an error for
+/// guide = witnesses, unguided training with a note for guide = auto).
 DemonstrationSearch search_demonstrations(const RunConfig& config, const task::Task& task);
+
+/// "the witness search found no witness on N states of task ... (its budget)": what train()'s
+/// error and note say.
+std::string no_witness_text(const RunConfig& config, const task::Task& task, int points);
 
 /// The guide of a config with guide = witnesses: its GuideConfig, the demonstrations given and
 /// the witness search as demonstrator (if corrections are on).

@@ -55,10 +55,11 @@ struct TrainSummary {
   std::int64_t peak_at = 0;  ///< progress (in unit) of the first row with the peak rate
   bool stopped = false;      ///< the callback stopped training before the budget
   std::vector<agent::Metric> metrics;  ///< the learner's metrics of the last row
-  /// guide = witnesses, a fresh run: states the witnesses were searched on, and the search's wall
-  /// time (part of wall_s).
+  /// guide = witnesses, a fresh run: states the witnesses were searched on, the search's wall
+  /// time (part of wall_s) and the witnesses found.
   int guide_points = 0;
   double guide_s = 0.0;
+  int guide_witnesses = 0;
   /// DGPQ: its guarantee's assumptions as far as they can be checked (agent/dgpq_theorem.h).
   std::vector<std::string> assumptions;
   /// One line each for the user: export formats the policy cannot go to
@@ -68,8 +69,8 @@ struct TrainSummary {
 
 /// What dsrl train --json prints of a summary: {"agent", "unit", "steps", "episodes", "wall_s",
 /// "eval_s", "checkpoint_s", "checkpoints", "steps_per_s", "train_steps_per_s", "final_ds_rate",
-/// "final_eval_return", "peak_ds_rate", "peak_at", "guide_points", "guide_s"}, each metric by its
-/// name, "assumptions" and "notes" when there are any.
+/// "final_eval_return", "peak_ds_rate", "peak_at", "guide_points", "guide_s", "guide_witnesses"},
+/// each metric by its name, "assumptions" and "notes" when there are any.
 nlohmann::json to_json(const TrainSummary& summary);
 
 /// The learner `config` names on `env` (config resolved; SAC's buffer sized for the budget). With

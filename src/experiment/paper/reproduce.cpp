@@ -66,6 +66,7 @@ run::RunConfig cell_run_config(const ReproduceOptions& o, const Cell& cell, std:
   c.reward = cell.reward;
   c.obs = cell.observation;
   c.seed = seed;
+  c.guide = o.guide;
   if (cell.reward == "stl" && o.stl_variant) c.stl_variant = *o.stl_variant;
   apply_budget(o.budget, cell.task, c);
   if (o.steps) {
@@ -154,10 +155,13 @@ std::string describe_setup(const ReproduceOptions& o) {
                         : fmt::format("the first {} of them{}", points,
                                       o.optimal_points ? "" : fmt::format(" (the {} budget's cap for this plant)", o.budget.name)));
   }
-  return fmt::format("{}; train's default observation is {}; each run evaluated on {} states (seed {}); "
-                     "P* bracketed on {}",
-                     fmt::join(observations, ", "), run::RunConfig{}.obs, o.budget.eval_points, o.eval_seed,
-                     fmt::join(stars, ", "));
+  const std::string guide = o.guide == "none"        ? "unguided (the paper's method)"
+                            : o.guide == "witnesses" ? "guided by witnesses"
+                                                     : "guided by witnesses where found (auto)";
+  return fmt::format("{}; train's default observation is {}; {}; each run evaluated on {} states "
+                     "(seed {}); P* bracketed on {}",
+                     fmt::join(observations, ", "), run::RunConfig{}.obs, guide,
+                     o.budget.eval_points, o.eval_seed, fmt::join(stars, ", "));
 }
 
 std::string output_stem(const ReproduceOptions& o) {

@@ -67,6 +67,9 @@ struct ReproduceOptions {
   std::vector<int> deadlines;  ///< a subset of the table's 15, 20, 30; empty: all three
   std::vector<std::string> rewards;  ///< a subset of ds, stl, distance; empty: all three
   std::optional<std::string> stl_variant;  ///< the stl cells' variant (default: prefix)
+  /// The runs' guide (run::RunConfig::guide): none for the paper's tables (the paper's method);
+  /// dsrl compare gives train's default, auto.
+  std::string guide = "none";
   bool plot = true;
   bool progress = false;  ///< one line on stderr per finished job
   bool plan_only = false;  ///< write OUT/manifest.jsonl and stop
