@@ -374,8 +374,8 @@ env::EnvConfig env_config(const RunConfig& c) {
 }
 
 double default_target_entropy(const RunConfig& c, const task::Task& task) {
-  const double per_input = c.guide == "witnesses" ? -2.0 : -1.0;
-  return per_input * static_cast<double>(task.actions().dim());
+  const double sb3 = -static_cast<double>(task.actions().dim());
+  return c.guide == "witnesses" ? sb3 - 1.0 : sb3;
 }
 
 agent::SacConfig sac_config(const RunConfig& c, const task::Task& task) {

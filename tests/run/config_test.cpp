@@ -148,10 +148,10 @@ TEST(RunConfig, ResolvedFillsTheTaskDependentDefaults) {
   EXPECT_EQ(r.deadline, 15);
   EXPECT_EQ(r.gamma, 1.0);  // ds with time in the observation
   EXPECT_EQ(r.eval_every, 5000);
-  EXPECT_EQ(r.guide, "witnesses");      // auto, for SAC
-  EXPECT_EQ(r.target_entropy, -2.0);    // -2 per input when guided
+  EXPECT_EQ(r.guide, "witnesses");    // auto, for SAC
+  EXPECT_EQ(r.target_entropy, -2.0);  // one nat below SB3's -dim(A) when guided
   c.guide = "none";
-  EXPECT_EQ(resolved(c, task::builtin_task("dcmotor")).target_entropy, -1.0);  // SB3's -dim(A)
+  EXPECT_EQ(resolved(c, task::builtin_task("dcmotor")).target_entropy, -1.0);
   c.obs = "plain";
   EXPECT_EQ(resolved(c, task::builtin_task("dcmotor")).gamma, 0.99);
   RunConfig d;

@@ -588,10 +588,10 @@ TEST(Train, TheDefaultGuideIsWitnessesForSacAndNoneForDgpq) {
   dgpq.task = "dcmotor-discrete";
   dgpq.agent = "dgpq";
   EXPECT_EQ(resolved(dgpq, task::load_task("dcmotor-discrete")).guide, "none");
-  // A guided run's entropy target is -2 per input, an unguided one's SB3's -1; a given one wins.
+  // A guided run's entropy target is one nat below SB3's -dim(A); a given one wins.
   const task::Task attitude = task::load_task("attitude");  // three torques
   sac.task = "attitude";
-  EXPECT_EQ(resolved(sac, attitude).target_entropy, -6.0);
+  EXPECT_EQ(resolved(sac, attitude).target_entropy, -4.0);
   sac.guide = "none";
   EXPECT_EQ(resolved(sac, attitude).target_entropy, -3.0);
   sac.guide = "witnesses";
