@@ -87,7 +87,8 @@ void add_compare(CLI::App& app) {
   cmd->add_option("--guide", c->guide,
                   "auto (as dsrl train: SAC taught by witnesses, unguided where none is found), "
                   "witnesses or none (the paper's method, as dsrl reproduce)")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(CLI::IsMember({"auto", "witnesses", "none"}));
   cmd->add_option("--budget", c->budget, "quick or paper (docs/TRAINING.md)")->capture_default_str();
   cmd->add_option("--jobs", c->jobs, "Runs in parallel (threads)")
       ->capture_default_str()

@@ -24,7 +24,6 @@ RunConfig stored_config_base() {
   return base;
 }
 
-
 constexpr std::string_view kCheckpointMagic = "DSRLCKPT";
 constexpr std::string_view kPolicyMagic = "DSRLPLCY";
 

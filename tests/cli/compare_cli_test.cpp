@@ -72,7 +72,8 @@ TEST(CompareCli, BadInputsPrintOneLine) {
   for (const std::string& args :
        {"compare --task dcmotor --deadlines 0 --out " + dir,
         "compare --task dcmotor --rewards ds,nonsense --out " + dir,
-        "compare --task " + kExamples + "no-such-task.toml --out " + dir}) {
+        "compare --task " + kExamples + "no-such-task.toml --out " + dir,
+        "compare --task dcmotor --guide oracle --out " + dir}) {
     const CommandResult r = run_dsrl(args);
     EXPECT_NE(r.exit_code, 0) << args;
     EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << args << "\n" << r.err;

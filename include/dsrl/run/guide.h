@@ -23,9 +23,8 @@ struct DemonstrationSearch {
 
 /// Witnesses on config.guide_points states drawn from the task's initial box (a stream of its own
 /// split from config.seed), at the config's deadline, on two threads (the result does not depend
-/// on them). `config` must be
-/// resolved. Finding no witness is not an error here: train() decides (an error for
-/// guide = witnesses, unguided training with a note for guide = auto).
+/// on them). `config` must be resolved. Finding no witness is not an error here: train() decides
+/// (an error for guide = witnesses, unguided training with a note for guide = auto).
 DemonstrationSearch search_demonstrations(const RunConfig& config, const task::Task& task);
 
 /// "the witness search found no witness on N states of task ... (its budget)": what train()'s
