@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # dsrl's main job on a built-in task, as a first look after set-up: train a deadline-safe controller
 # for the DC motor at T = 20 with `dsrl train`'s defaults (deadline-safe reward on the compact
-# R-MDP observation, 64-64 SAC guided by dsrl's witness search, 150k steps), evaluate it on 1000 initial states with a 95 %
-# interval, bracket the best achievable rate P* on the same states, and plot the training curve.
+# R-MDP observation, 64-64 SAC guided by dsrl's witness search, 150k steps), evaluate it on 1000
+# initial states with a 95 % interval, bracket the best achievable rate P* on the same states, and
+# plot the training curve.
 # Takes about a minute on one core.
 # Usage: scripts/first_run.sh [OUT]   (default runs/first-run)
 set -euo pipefail

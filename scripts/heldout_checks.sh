@@ -41,8 +41,8 @@ for entry in two-mass-spring:21,25 pendulum-swing:50,60; do
   name=${entry%%:*} deadlines=${entry#*:}
   for obs in rmdp rmdp-compact; do
     "$dsrl" compare --task "docs/examples/$name.toml" --deadlines "$deadlines" --rewards ds \
-      --seeds 3 --seed 1 --budget quick --obs "$obs" --guide none --jobs "$jobs" --out "$out/$name-$obs" \
-      --json > "$out/$name-$obs.json"
+      --seeds 3 --seed 1 --budget quick --obs "$obs" --guide none --jobs "$jobs" \
+      --out "$out/$name-$obs" --json > "$out/$name-$obs.json"
   done
   for T in ${deadlines//,/ }; do
     "$dsrl" optimal --task "docs/examples/$name.toml" --deadline "$T" --points 1000 --seed 20240 \

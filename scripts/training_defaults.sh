@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
-# The evidence behind docs/TRAINING.md: `dsrl train` with its unguided defaults (nothing but task, reward,
-# observation and seed given) on built-in tasks and the example task files, each run evaluated on
+# The evidence behind docs/TRAINING.md: `dsrl train` with its unguided defaults (nothing but task,
+# reward, observation and seed given) on built-in tasks and the example task files, each run evaluated on
 # 1000 initial states, beside the bracket on the best achievable rate P*.
 # Usage: scripts/training_defaults.sh OUT [SEEDS] [OBS]
 #   (default seeds "0 1 2", observations "rmdp-compact rmdp", tasks as TASKS says; one run at a time)
@@ -23,8 +23,8 @@ for task in "${tasks[@]}"; do
     for seed in $seeds; do
       run="$out/$name-$obs-$seed"
       # A run without a policy was killed before its first checkpoint: train it again.
-      [ -f "$run/policy.dsrl" ] || "$dsrl" train --task "$task" --obs "$obs" --seed "$seed" --guide none \
-        --overwrite --out "$run" --json > "$run.train.json"
+      [ -f "$run/policy.dsrl" ] || "$dsrl" train --task "$task" --obs "$obs" --seed "$seed" \
+        --guide none --overwrite --out "$run" --json > "$run.train.json"
       "$dsrl" eval --run "$run" --points 1000 --seed 20240 --json > "$run.eval.json"
     done
     python3 - "$out" "$name" "$obs" "$seeds" <<'PY'

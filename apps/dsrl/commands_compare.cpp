@@ -7,6 +7,7 @@
 #include <iostream>
 #include <memory>
 #include <sstream>
+#include <vector>
 
 #include "command.h"
 #include "dsrl/core/archive.h"
@@ -88,7 +89,8 @@ void add_compare(CLI::App& app) {
                   "auto (as dsrl train: SAC taught by witnesses, unguided where none is found), "
                   "witnesses or none (the paper's method, as dsrl reproduce)")
       ->capture_default_str()
-      ->check(CLI::IsMember({"auto", "witnesses", "none"}));
+      ->check(CLI::IsMember(std::vector<std::string>(std::begin(run::kGuideNames),
+                                                     std::end(run::kGuideNames))));
   cmd->add_option("--budget", c->budget, "quick or paper (docs/TRAINING.md)")->capture_default_str();
   cmd->add_option("--jobs", c->jobs, "Runs in parallel (threads)")
       ->capture_default_str()

@@ -3,7 +3,9 @@
 #include <fmt/format.h>
 #include <fmt/ranges.h>
 
+#include <algorithm>
 #include <cmath>
+#include <iterator>
 #include <limits>
 #include <sstream>
 #include <toml++/toml.h>
@@ -245,8 +247,9 @@ void RunConfig::validate() const {
   // The learner's own checks (SAC's threads, batch, ...; DGPQ's observation size) run when it is
   // built; the ones that need nothing but the config run here, so a bad value fails before a task
   // is loaded.
-  require(guide == "auto" || guide == "none" || guide == "witnesses",
-          "guide must be auto, none or witnesses (got '{}')", guide);
+  require(std::find(std::begin(kGuideNames), std::end(kGuideNames), guide) !=
+              std::end(kGuideNames),
+          "guide must be one of {} (got '{}')", fmt::join(kGuideNames, ", "), guide);
   if (guide == "witnesses" && !learner.guided) {
     std::vector<std::string_view> guided;
     for (const AgentDescriptor& a : agents())

@@ -48,8 +48,8 @@ for path in generic avx2 avx512; do
     continue
   fi
   grep -q "\"cpu\":\"$path\"" "$tmp/bench" || fail "DSRL_CPU=$path bench reported: $(cat "$tmp/bench")"
-  DSRL_CPU=$path "$dsrl" train --task pendulum --reward native --obs plain --guide none --hidden 32,32 \
-    --batch 32 --steps 400 --learning-starts 100 --eval-every 400 --eval-points 4 --seed 3 \
+  DSRL_CPU=$path "$dsrl" train --task pendulum --reward native --obs plain --guide none \
+    --hidden 32,32 --batch 32 --steps 400 --learning-starts 100 --eval-every 400 --eval-points 4 --seed 3 \
     --out "$tmp/run-$path" --json >/dev/null 2>"$tmp/err" || fail "DSRL_CPU=$path train: $(cat "$tmp/err")"
   # progress.csv without wall_s and steps_per_s
   cut -d, -f1,4- "$tmp/run-$path/progress.csv" >"$tmp/progress-$path"

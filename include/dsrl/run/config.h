@@ -266,6 +266,9 @@ void visit_fields(Config& c, Visitor&& v) {
 /// The names of every field, in order.
 std::vector<std::string> field_names();
 
+/// The values RunConfig::guide takes: auto, witnesses, none.
+inline constexpr std::string_view kGuideNames[] = {"auto", "witnesses", "none"};
+
 /// Whether a field of this scope belongs to `config` (its agent; guided fields: its guide).
 bool field_applies(FieldScope scope, const RunConfig& config);
 

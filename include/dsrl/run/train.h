@@ -55,8 +55,8 @@ struct TrainSummary {
   std::int64_t peak_at = 0;  ///< progress (in unit) of the first row with the peak rate
   bool stopped = false;      ///< the callback stopped training before the budget
   std::vector<agent::Metric> metrics;  ///< the learner's metrics of the last row
-  /// guide = witnesses, a fresh run: states the witnesses were searched on, the search's wall
-  /// time (part of wall_s) and the witnesses found.
+  /// A fresh run that searched witnesses (guided, or unguided because it found none): states the
+  /// witnesses were searched on, the search's wall time (part of wall_s) and the witnesses found.
   int guide_points = 0;
   double guide_s = 0.0;
   int guide_witnesses = 0;
