@@ -190,6 +190,11 @@ SacAgent::SacAgent(int obs_dim, int act_dim, const SacConfig& config, Rng& rng)
 
 SacAgent::~SacAgent() { delete parallel_; }
 
+void SacAgent::set_target_entropy(double target) {
+  require(std::isfinite(target), "sac: target entropy must be finite, got {}", target);
+  target_entropy_ = static_cast<float>(target);
+}
+
 double SacAgent::ent_coef() const { return std::exp(static_cast<double>(log_alpha_)); }
 
 void SacAgent::act(const Eigen::Ref<const Eigen::VectorXf>& obs, bool deterministic, Rng& rng,

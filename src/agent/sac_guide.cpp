@@ -35,6 +35,27 @@ void GuideConfig::validate() const {
           capacity);
 }
 
+double guided_target_entropy(int action_dim, std::span<const int> first_reach_steps,
+                             int deadline) {
+  require(action_dim >= 1, "guided_target_entropy: action_dim must be >= 1, got {}", action_dim);
+  require(deadline >= 1, "guided_target_entropy: deadline must be >= 1, got {}", deadline);
+  require(!first_reach_steps.empty(), "guided_target_entropy: no demonstration reach steps");
+  int tight = 0;
+  for (int reach : first_reach_steps) {
+    require(reach >= 1 && reach <= deadline,
+            "guided_target_entropy: reach step {} is outside [1, {}]", reach, deadline);
+    if (5 * (deadline - reach) < deadline) ++tight;
+  }
+  return -static_cast<double>(action_dim) -
+         static_cast<double>(tight) / static_cast<double>(first_reach_steps.size());
+}
+
+void SacLearner::set_guided_target_entropy() {
+  if (config_.target_entropy || guide_->reach.empty()) return;
+  agent_->set_target_entropy(
+      guided_target_entropy(env_.action_dim(), guide_->reach, env_.deadline()));
+}
+
 void SacLearner::make_guide(SacGuide guide, Rng rng) {
   guide.config.validate();
   require(config_.demo_share == 0 || config_.batch_size * config_.demo_share >= 0.5 ||
@@ -54,6 +75,7 @@ void SacLearner::make_guide(SacGuide guide, Rng rng) {
   }
   guide_->fixed = std::min(guide_->buffer.size(), guide_->buffer.capacity() - 1);
   guide_->starts = std::move(demonstrations);
+  set_guided_target_entropy();
 }
 
 const ReplayBuffer* SacLearner::demonstrations() const { return guide_ ? &guide_->buffer : nullptr; }
@@ -63,7 +85,7 @@ std::vector<std::string> SacLearner::metric_names() const {
                                     "ent_coef",     "ent_coef_loss", "updates"};
   if (guide_) {
     for (const char* n : {"bc_loss", "bc_accepted", "demo_transitions", "curriculum",
-                          "corrections", "correction_searches"})
+                          "corrections", "correction_searches", "target_entropy"})
       names.emplace_back(n);
   }
   return names;
@@ -79,7 +101,8 @@ std::vector<Metric> SacLearner::guide_metrics() const {
           {"demo_transitions", static_cast<double>(guide_->buffer.size())},
           {"curriculum", guide_->curriculum_running() ? guide_->distance : nan},
           {"corrections", static_cast<double>(guide_->corrections)},
-          {"correction_searches", static_cast<double>(guide_->searches)}};
+          {"correction_searches", static_cast<double>(guide_->searches)},
+          {"target_entropy", agent_->target_entropy()}};
 }
 
 env::EpisodeSummary SacLearner::replay_demonstration(const Vector& s0,
@@ -262,6 +285,7 @@ void SacLearner::load_guide(ArchiveReader& in) {
     in.fail("demonstration buffer position", "is out of range");
   if (g.fixed < 0 || g.fixed > size) in.fail("demonstration buffer", "is out of range");
   b.set_size_position(size, pos);
+  set_guided_target_entropy();
 }
 
 }  // namespace dsrl::agent

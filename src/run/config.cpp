@@ -285,6 +285,8 @@ std::string unresolved_field(const RunConfig& config) {
   if (const AgentDescriptor* agent = find_agent(config.agent))
     names.insert(names.end(), agent->task_defaults.begin(), agent->task_defaults.end());
   for (std::string_view name : names) {
+    // A guided run's learner derives its target entropy from its witnesses.
+    if (name == "target-entropy" && config.guide == "witnesses") continue;
     bool missing = false;
     visit_fields(config, [&](const FieldInfo& f, const auto& value) {
       if (f.name == name) missing = !has_value(value);
@@ -376,9 +378,9 @@ env::EnvConfig env_config(const RunConfig& c) {
   return e;
 }
 
-double default_target_entropy(const RunConfig& c, const task::Task& task) {
-  const double sb3 = -static_cast<double>(task.actions().dim());
-  return c.guide == "witnesses" ? sb3 - 1.0 : sb3;
+std::optional<double> default_target_entropy(const RunConfig& c, const task::Task& task) {
+  if (c.guide == "witnesses") return std::nullopt;
+  return -static_cast<double>(task.actions().dim());
 }
 
 agent::SacConfig sac_config(const RunConfig& c, const task::Task& task) {

@@ -346,12 +346,52 @@ TEST(SacGuide, SameStateWithOneOrTwoThreadsAndResumesExactly) {
   EXPECT_EQ(state_of(full), state_of(resumed));
 }
 
+// Hand-counted: a witness is tight when T - reach < T / 5.
+TEST(SacGuide, TargetEntropyFallsByTheShareOfWitnessesThatBarelyMakeTheDeadline) {
+  const std::vector<int> t14 = {14, 12, 11, 3};  // 14 and 12 are tight (0, 2 steps to spare)
+  EXPECT_DOUBLE_EQ(guided_target_entropy(1, t14, 14), -1.5);
+  const std::vector<int> t30 = {30, 25, 24};  // 24 has 6 = T / 5 steps to spare: not tight
+  EXPECT_DOUBLE_EQ(guided_target_entropy(2, t30, 30), -2.0 - 2.0 / 3.0);
+  const std::vector<int> early = {1, 2, 3};
+  EXPECT_DOUBLE_EQ(guided_target_entropy(3, early, 30), -3.0);  // SB3's where all have time
+  EXPECT_THROW(guided_target_entropy(1, {}, 10), InvalidArgument);
+  const std::vector<int> late = {11};
+  EXPECT_THROW(guided_target_entropy(1, late, 10), InvalidArgument);
+  const std::vector<int> zero = {0};
+  EXPECT_THROW(guided_target_entropy(1, zero, 10), InvalidArgument);
+  EXPECT_THROW(guided_target_entropy(0, early, 30), InvalidArgument);
+}
+
+TEST(SacGuide, DerivesItsTargetEntropyFromItsDemonstrationsUnlessGivenAndAfterLoad) {
+  // Waits four steps at 1.2, then reaches at step 5 of T = 6 (tight); towards_zero(3.7) reaches
+  // at step 4 (two to spare).
+  SacGuide g = guide();
+  g.demonstrations[0].inputs = {v({0}), v({0}), v({0}), v({0}), v({-1}), v({0})};
+  SacConfig c = guided_config();
+  SacLearner derived(line(), c, 5, 300, g);
+  EXPECT_DOUBLE_EQ(derived.agent().target_entropy(), -1.5);
+  StopAfter stop(120);
+  derived.learn(300, &stop);
+  SacGuide shell = g;
+  shell.demonstrations.clear();
+  SacLearner resumed(line(), c, 5, 300, shell);
+  EXPECT_DOUBLE_EQ(resumed.agent().target_entropy(), -1.0);  // no demonstrations yet
+  ArchiveReader in(state_of(derived), "test");
+  resumed.load(in);
+  EXPECT_DOUBLE_EQ(resumed.agent().target_entropy(), -1.5);
+  c.target_entropy = -0.25;
+  SacLearner given(line(), c, 5, 300, g);
+  EXPECT_DOUBLE_EQ(given.agent().target_entropy(), -0.25);
+  EXPECT_DOUBLE_EQ(SacLearner(line(), guided_config(), 5, 300, SacGuide{}).agent().target_entropy(),
+                   -1.0);
+}
+
 TEST(SacGuide, ADisabledGuideKeepsTheLearnersColumns) {
   SacLearner a(line(), guided_config(), 3, 200, SacGuide{});
   EXPECT_EQ(a.demonstrations(), nullptr);
   EXPECT_EQ(a.metric_names().size(), 6u);
   SacLearner b(line(), guided_config(), 3, 200, guide());
-  EXPECT_EQ(b.metric_names().size(), 12u);
+  EXPECT_EQ(b.metric_names().size(), 13u);
 }
 
 }  // namespace

@@ -84,7 +84,12 @@ TEST(Agents, UnresolvedFieldNamesWhatResolvingFills) {
   EXPECT_EQ(unresolved_field(c), "deadline");
   const RunConfig r = resolved(c, task::builtin_task("dcmotor"));
   EXPECT_EQ(unresolved_field(r), "");
-  RunConfig no_entropy = r;
+  // Guided by default: its learner derives the target entropy from its witnesses.
+  EXPECT_EQ(r.guide, "witnesses");
+  EXPECT_FALSE(r.target_entropy.has_value());
+  c.guide = "none";
+  RunConfig no_entropy = resolved(c, task::builtin_task("dcmotor"));
+  EXPECT_EQ(no_entropy.target_entropy, -1.0);
   no_entropy.target_entropy.reset();
   EXPECT_EQ(unresolved_field(no_entropy), "target-entropy");
   RunConfig d;

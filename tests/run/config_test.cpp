@@ -149,7 +149,7 @@ TEST(RunConfig, ResolvedFillsTheTaskDependentDefaults) {
   EXPECT_EQ(r.gamma, 1.0);  // ds with time in the observation
   EXPECT_EQ(r.eval_every, 5000);
   EXPECT_EQ(r.guide, "witnesses");    // auto, for SAC
-  EXPECT_EQ(r.target_entropy, -2.0);  // one nat below SB3's -dim(A) when guided
+  EXPECT_FALSE(r.target_entropy.has_value());  // a guided learner derives it from its witnesses
   c.guide = "none";
   EXPECT_EQ(resolved(c, task::builtin_task("dcmotor")).target_entropy, -1.0);
   c.obs = "plain";

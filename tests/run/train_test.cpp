@@ -9,6 +9,7 @@
 #include <fmt/format.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <csignal>
 #include <filesystem>
 #include <fstream>
@@ -506,6 +507,13 @@ TEST(Train, GuidedRunIsDeterministicAndResumedAfterSigkillEndsLikeTheUninterrupt
   EXPECT_GE(s.wall_s, s.guide_s);
   const ProgressTable t = read_progress(full.progress_path());
   EXPECT_GT(t.column("demo_transitions").back(), 0.0);
+  // Derived from the witnesses (between SB3's -1 and -2 for one input), the same on every row.
+  const std::vector<double> target = t.column("target_entropy");
+  EXPECT_GE(target.front(), -2.0);
+  EXPECT_LE(target.front(), -1.0);
+  EXPECT_EQ(std::count(target.begin(), target.end(), target.front()),
+            static_cast<std::ptrdiff_t>(target.size()));
+  EXPECT_FALSE(full.read_config().target_entropy.has_value());
   RunConfig threads = c;
   threads.threads = 2;
   train(threads, two, quiet());
@@ -588,10 +596,12 @@ TEST(Train, TheDefaultGuideIsWitnessesForSacAndNoneForDgpq) {
   dgpq.task = "dcmotor-discrete";
   dgpq.agent = "dgpq";
   EXPECT_EQ(resolved(dgpq, task::load_task("dcmotor-discrete")).guide, "none");
-  // A guided run's entropy target is one nat below SB3's -dim(A); a given one wins.
+  // An unguided run's entropy target is SB3's -dim(A); a guided run's learner derives its own
+  // from its witnesses, so resolving leaves it unset; a given one wins.
   const task::Task attitude = task::load_task("attitude");  // three torques
   sac.task = "attitude";
-  EXPECT_EQ(resolved(sac, attitude).target_entropy, -4.0);
+  EXPECT_FALSE(resolved(sac, attitude).target_entropy.has_value());
+  EXPECT_EQ(unresolved_field(resolved(sac, attitude)), "");
   sac.guide = "none";
   EXPECT_EQ(resolved(sac, attitude).target_entropy, -3.0);
   sac.guide = "witnesses";

@@ -40,7 +40,9 @@ struct SacConfig {
   int gradient_steps = 1;  ///< updates per round
   double initial_ent_coef = 1.0;
   bool learn_ent_coef = true;            ///< false: alpha stays initial_ent_coef
-  std::optional<double> target_entropy;  ///< default -dim(A)
+  /// Default -dim(A) (SB3's); a learner taught by demonstrations sets its own
+  /// (guided_target_entropy in sac_guide.h).
+  std::optional<double> target_entropy;
   /// Worker threads for an update (1 or 2: the two critics run side by side). Results do not depend
   /// on it.
   int threads = 1;
@@ -138,6 +140,10 @@ class SacAgent {
   double update_flops() const;
 
   double ent_coef() const;
+  double target_entropy() const { return target_entropy_; }
+  /// The entropy the coefficient's update steers towards from now on.
+  /// @throws InvalidArgument if it is not finite.
+  void set_target_entropy(double target);
   std::int64_t num_updates() const { return updates_; }
 
   // Networks and optimiser state, for checkpoints and tests.

@@ -75,4 +75,16 @@ struct SacGuide {
   std::shared_ptr<Demonstrator> demonstrator;  ///< for corrections (may be null: none)
 };
 
+/// The entropy target of a learner taught by demonstrations whose SacConfig gives none:
+/// -action_dim (SB3's) minus the share of the demonstrations that first reach the target in the
+/// last fifth of the deadline (T - reach < T / 5), so between -action_dim and -(action_dim + 1).
+/// Why: a squashed Gaussian's entropy falls as its mean nears a face of the action box, so SB3's
+/// target keeps a policy's inputs off the bounds, and a policy that has to keep pace with
+/// witnesses that barely make the deadline needs the bounds they hold (docs/TRAINING.md); where
+/// the witnesses have time to spare, the lower target only sharpens the policy, and late in
+/// training that has cost deadline-safe states (the DC motor at T = 30).
+/// @throws InvalidArgument if action_dim < 1, deadline < 1, there are no reach steps or one is
+/// outside [1, deadline].
+double guided_target_entropy(int action_dim, std::span<const int> first_reach_steps, int deadline);
+
 }  // namespace dsrl::agent

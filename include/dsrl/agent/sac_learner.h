@@ -63,8 +63,8 @@ class SacLearner final : public Learner {
   /// train_return (mean over episodes finished), critic_loss, actor_loss, ent_coef,
   /// ent_coef_loss (means over updates), updates (all so far); guided learners also bc_loss,
   /// bc_accepted (means over updates), demo_transitions (in the buffer), curriculum (the start's
-  /// distance before the first reach; NaN once the curriculum has ended) and corrections (added so
-  /// far).
+  /// distance before the first reach; NaN once the curriculum has ended), corrections (added so
+  /// far), correction_searches and target_entropy (the entropy coefficient's target).
   std::vector<std::string> metric_names() const override;
   std::vector<Metric> take_metrics() override;
   void save(ArchiveWriter& out) const override;
@@ -91,6 +91,8 @@ class SacLearner final : public Learner {
   env::EpisodeSummary replay_demonstration(const Vector& s0, std::span<const Vector> inputs,
                                            int from, bool add);
   void make_guide(SacGuide guide, Rng rng);
+  // guided_target_entropy of the initial demonstrations, unless the config gives a target.
+  void set_guided_target_entropy();
   std::vector<Metric> guide_metrics() const;
   void save_guide(ArchiveWriter& out) const;
   void load_guide(ArchiveReader& in);

@@ -77,7 +77,8 @@ struct RunConfig {
   int gradient_steps = 1;
   double ent_coef = 1.0;
   bool fixed_ent_coef = false;
-  /// default: -dim(A), -(dim(A) + 1) when guided (default_target_entropy)
+  /// default: -dim(A) (default_target_entropy); a guided run's learner derives its own from its
+  /// witnesses (agent::guided_target_entropy), so a resolved guided config leaves it unset
   std::optional<double> target_entropy;
   // SAC taught by witnesses (docs/TRAINING.md, "Guided training"; run/guide.h).
   /// auto (the default: witnesses for a learner that can be taught, SAC, and none for the others;
@@ -194,7 +195,8 @@ void visit_fields(Config& c, Visitor&& v) {
   v(FieldInfo{"fixed-ent-coef", "Keep the entropy coefficient at --ent-coef", R::result, S::sac},
     c.fixed_ent_coef);
   v(FieldInfo{"target-entropy",
-              "Target entropy (default: -dim(A); -(dim(A) + 1) when guided by witnesses)",
+              "Target entropy (default: -dim(A); guided by witnesses: -dim(A) minus the share of "
+              "witnesses that reach in the last fifth of the deadline)",
               R::result, S::sac},
     c.target_entropy);
   v(FieldInfo{"guide",
@@ -307,13 +309,10 @@ env::EnvConfig env_config(const RunConfig& config);
 /// sac_config() fills it.
 agent::SacConfig sac_settings(const RunConfig& config);
 agent::SacConfig sac_config(const RunConfig& config, const task::Task& task);
-/// SAC's target entropy where the config gives none: SB3's -dim(A), and one nat less,
-/// -(dim(A) + 1), for a run guided by witnesses. The entropy of SAC's squashed action falls as its
-/// mean nears a face of the action box, so the target holds the inputs off the bounds; witnesses
-/// hold them at the bounds where that is what reaches in time (bang-bang), and a guided run's
-/// exploration comes from its demonstrations as much as from entropy. docs/TRAINING.md has the
-/// measurements behind the one nat (-2 per input unsettled a two-input task).
-double default_target_entropy(const RunConfig& config, const task::Task& task);
+/// SAC's target entropy where the config gives none: SB3's -dim(A) for an unguided run; none for a
+/// run guided by witnesses, whose learner derives it from the witnesses it is given
+/// (agent::guided_target_entropy: down to one nat lower where they barely make the deadline).
+std::optional<double> default_target_entropy(const RunConfig& config, const task::Task& task);
 agent::DgpqConfig dgpq_config(const RunConfig& config);
 
 }  // namespace dsrl::run
