@@ -4,6 +4,7 @@
 #include <fmt/ranges.h>
 
 #include <cmath>
+#include <typeinfo>
 
 #include "dsrl/core/error.h"
 
@@ -159,7 +160,11 @@ void Env::assign_episode(const Env& other) {
   done_ = other.done_;
   failed_ = other.failed_;
   summary_ = other.summary_;
-  reward_ = other.reward_->clone();
+  if (typeid(*reward_) == typeid(*other.reward_)) {
+    reward_->assign(*other.reward_);
+  } else {
+    reward_ = other.reward_->clone();
+  }
   observation_ = other.observation_;
 }
 

@@ -17,14 +17,13 @@ namespace dsrl::reward {
 namespace {
 
 /// Eq. 16 (`ds`) and Eq. 19 (`ds-pac`); they differ only before the first reach and at failures.
-class DeadlineSafeReward final : public Reward {
+class DeadlineSafeReward final : public CopyableReward<DeadlineSafeReward> {
  public:
   DeadlineSafeReward(bool pac, double reach_threshold, int deadline, const RewardParameters& p)
       : pac_(pac), deadline_(deadline), mu_(reach_threshold), reach_(p.reach_reward),
         fail_(p.fail_reward) {}
 
   RewardKind kind() const override { return pac_ ? RewardKind::ds_pac : RewardKind::ds; }
-  std::unique_ptr<Reward> clone() const override { return std::make_unique<DeadlineSafeReward>(*this); }
   double balance() const override { return balance_; }
 
   void reset(const Vector&) override {
@@ -70,11 +69,10 @@ class DeadlineSafeReward final : public Reward {
 };
 
 /// Eq. 15: R_reach at t = T in the target, the potential difference d(s_{t-1}) - d(s_t) otherwise.
-class PbrsReward final : public Reward {
+class PbrsReward final : public CopyableReward<PbrsReward> {
  public:
   PbrsReward(int deadline, double reach) : deadline_(deadline), reach_(reach) {}
   RewardKind kind() const override { return RewardKind::pbrs; }
-  std::unique_ptr<Reward> clone() const override { return std::make_unique<PbrsReward>(*this); }
   void reset(const Vector&) override {}
   double step(const Transition& tr) override {
     if (tr.t == deadline_ && tr.in_target && !tr.collision && !tr.failure) return reach_;
@@ -87,11 +85,10 @@ class PbrsReward final : public Reward {
 };
 
 /// Eq. 14: R_reach at t = T in the target, 0 otherwise.
-class EpisodicReward final : public Reward {
+class EpisodicReward final : public CopyableReward<EpisodicReward> {
  public:
   EpisodicReward(int deadline, double reach) : deadline_(deadline), reach_(reach) {}
   RewardKind kind() const override { return RewardKind::episodic; }
-  std::unique_ptr<Reward> clone() const override { return std::make_unique<EpisodicReward>(*this); }
   void reset(const Vector&) override {}
   double step(const Transition& tr) override {
     return tr.t == deadline_ && tr.in_target && !tr.collision && !tr.failure ? reach_ : 0.0;
@@ -105,7 +102,7 @@ class EpisodicReward final : public Reward {
 /// Baseline 2: -d(s_t) - w_u * sum over unsafe sets of max(0, m - signed distance to the set).
 /// Its floor: -D - w_u m (number of unsafe sets), D the largest d over the reward box; a step
 /// that does not end the episode is outside every unsafe set, so its penalty is at most w_u m each.
-class DistanceReward final : public Reward {
+class DistanceReward final : public CopyableReward<DistanceReward> {
  public:
   DistanceReward(const task::Task& task, int deadline, const RewardParameters& p)
       : unsafe_(task.unsafe()), weight_(p.unsafe_weight), margin_(p.unsafe_margin) {
@@ -118,7 +115,6 @@ class DistanceReward final : public Reward {
                   weight_ * margin_ * static_cast<double>(unsafe_.size());
   }
   RewardKind kind() const override { return RewardKind::distance; }
-  std::unique_ptr<Reward> clone() const override { return std::make_unique<DistanceReward>(*this); }
   std::optional<double> step_floor() const override {
     return rule_.enabled ? std::optional<double>(rule_.floor) : std::nullopt;
   }
@@ -137,7 +133,7 @@ class DistanceReward final : public Reward {
 
 /// Gymnasium Pendulum-v1's own reward: minus the cost of s_{t-1} and the torque applied. Its
 /// floor is minus the largest cost: pi^2 + 0.1 max_speed^2 + 0.001 max_torque^2.
-class NativePendulumReward final : public Reward {
+class NativePendulumReward final : public CopyableReward<NativePendulumReward> {
  public:
   NativePendulumReward(int deadline, const RewardParameters& p) {
     rule_.enabled = p.termination_penalty;
@@ -147,7 +143,6 @@ class NativePendulumReward final : public Reward {
     rule_.floor = -(pi * pi + 0.1 * speed * speed + 0.001 * torque * torque);
   }
   RewardKind kind() const override { return RewardKind::native; }
-  std::unique_ptr<Reward> clone() const override { return std::make_unique<NativePendulumReward>(*this); }
   std::optional<double> step_floor() const override {
     return rule_.enabled ? std::optional<double>(rule_.floor) : std::nullopt;
   }

@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <limits>
+#include <memory>
 
 #include "dsrl/core/error.h"
 #include "dsrl/spec/monitor.h"
@@ -66,24 +67,27 @@ class Signals {
   Signals(const task::Task& task, bool normalized) : normalized_(normalized) {
     if (!normalized) return;
     const Vector h = task.observation_box().half_width();
-    sets_.emplace_back(task.target(), h);
-    for (const Region& set : task.unsafe()) sets_.emplace_back(set, h);
-    y_ = Vector::Zero(static_cast<Eigen::Index>(sets_.size()));
+    auto sets = std::make_shared<std::vector<ScaledRegion>>();
+    sets->emplace_back(task.target(), h);
+    for (const Region& set : task.unsafe()) sets->emplace_back(set, h);
+    y_ = Vector::Zero(static_cast<Eigen::Index>(sets->size()));
+    sets_ = std::move(sets);
   }
   std::span<const double> of(const Vector& state) {
     if (!normalized_) return {state.data(), static_cast<std::size_t>(state.size())};
-    for (std::size_t i = 0; i < sets_.size(); ++i)
-      y_[static_cast<Eigen::Index>(i)] = sets_[i].signed_distance(state);
+    for (std::size_t i = 0; i < sets_->size(); ++i)
+      y_[static_cast<Eigen::Index>(i)] = (*sets_)[i].signed_distance(state);
     return {y_.data(), static_cast<std::size_t>(y_.size())};
   }
 
  private:
   bool normalized_;
-  std::vector<ScaledRegion> sets_;
+  // Shared between copies (they never change), so that copying an episode copies no set.
+  std::shared_ptr<const std::vector<ScaledRegion>> sets_;
   Vector y_;
 };
 
-class StlReward final : public Reward {
+class StlReward final : public CopyableReward<StlReward> {
  public:
   StlReward(const Formula& formula, int deadline, bool per_state, Signals signals,
             TerminationRule rule)
@@ -92,7 +96,6 @@ class StlReward final : public Reward {
         signals_(std::move(signals)),
         rule_(rule) {}
   RewardKind kind() const override { return RewardKind::stl; }
-  std::unique_ptr<Reward> clone() const override { return std::make_unique<StlReward>(*this); }
   std::optional<double> step_floor() const override {
     return rule_.enabled ? std::optional<double>(rule_.floor) : std::nullopt;
   }

@@ -531,7 +531,13 @@ OnlineMonitor::OnlineMonitor(const Formula& formula, const MonitorOptions& optio
 
 OnlineMonitor::OnlineMonitor(const OnlineMonitor& other) : impl_(std::make_unique<Impl>(*other.impl_)) {}
 OnlineMonitor& OnlineMonitor::operator=(const OnlineMonitor& other) {
-  if (this != &other) impl_ = std::make_unique<Impl>(*other.impl_);
+  if (this == &other) return *this;
+  // Into the buffers this monitor has: a monitor of the same formula allocates nothing.
+  if (impl_) {
+    *impl_ = *other.impl_;
+  } else {
+    impl_ = std::make_unique<Impl>(*other.impl_);
+  }
   return *this;
 }
 OnlineMonitor::OnlineMonitor(OnlineMonitor&&) noexcept = default;

@@ -40,5 +40,37 @@ TEST(EnvAllocation, StepsAndResetsDoNotAllocate) {
   }
 }
 
+// The deadline-safe shield copies the episode into its model every step.
+TEST(EnvAllocation, AssigningAnEpisodeDoesNotAllocate) {
+  for (int variant = 0; variant < 5; ++variant) {
+    // ds, stl, distance, pbrs, and stl on the normalized signals (the target's and unsafe sets'
+    // scaled distances).
+    const reward::RewardKind kinds[] = {reward::RewardKind::ds, reward::RewardKind::stl,
+                                        reward::RewardKind::distance, reward::RewardKind::pbrs,
+                                        reward::RewardKind::stl};
+    const reward::RewardKind kind = kinds[variant];
+    EnvConfig config;
+    config.reward = kind;
+    if (variant == 4) config.reward_parameters.stl_variant = reward::StlVariant::prefix_normalized;
+    config.observation = ObservationKind::rmdp;
+    Env env(task::builtin_task("dcmotor"), config);
+    Env model = env;
+    Rng rng(5);
+    const Vector u = Vector::Constant(env.action_dim(), 0.5);
+    env.reset(rng);
+    while (!env.episode_done()) env.step(u);
+    model.assign_episode(env);  // as long an episode as any below
+    env.reset(rng);
+    dsrl::testing::AllocationGuard guard;
+    while (!env.episode_done()) {
+      env.step(u);
+      model.assign_episode(env);
+    }
+    EXPECT_EQ(guard.stats().count, 0u) << reward::to_string(kind) << " " << variant;
+    EXPECT_EQ(model.state(), env.state());
+    EXPECT_EQ(model.summary().deadline_safe, env.summary().deadline_safe);
+  }
+}
+
 }  // namespace
 }  // namespace dsrl::env

@@ -134,6 +134,17 @@ TEST(MakeReward, RejectsWhatDoesNotApply) {
   for (const auto& name : reward_kind_names()) EXPECT_EQ(to_string(parse_reward_kind(name)), name);
 }
 
+TEST(Reward, AssignTakesTheEpisodeStateOfTheSameClassOnly) {
+  const auto shaped = make_reward(RewardKind::ds, chain(), 5);
+  run(*shaped, {3, 2, 1});  // two shaping steps paid and not yet paid back
+  const auto fresh = make_reward(RewardKind::ds, chain(), 5);
+  fresh->assign(*shaped);
+  EXPECT_EQ(fresh->balance(), shaped->balance());
+  EXPECT_NE(fresh->balance(), 0.0);
+  const auto distance = make_reward(RewardKind::distance, chain(), 5);
+  EXPECT_THROW(fresh->assign(*distance), InvalidArgument);
+}
+
 TEST(StlReward, IsThePrefixRobustnessOfTheTaskSpec) {
   // Chain spec F[1,5](x1 >= 3 & x1 <= 3); prefix robustness after s_1 = 1: min(1-3, 3-1) = -2.
   auto reward = make_reward(RewardKind::stl, chain(), 5);

@@ -8,6 +8,7 @@
 #include "dsrl/shield/shielded_episodes.h"
 #include "dsrl/shield/disturbance.h"
 #include "eval/integrator_task.h"
+#include "nn/alloc_counter.h"
 #include "shield/shield_internal.h"
 
 namespace dsrl::shield {
@@ -53,6 +54,31 @@ TEST(Shield, ASafeControllerPassesUnchanged) {
   ASSERT_EQ(e.checks.size(), 12u);
   for (Check c : e.checks) EXPECT_EQ(c, Check::controller);
   for (const Vector& u : e.trajectory.actions) EXPECT_EQ(u[0], -1.0);
+}
+
+// The checks run every control step; only a witness search (the last resort) may allocate.
+TEST(Shield, ItsChecksAllocateNothing) {
+  for (reward::RewardKind kind : {reward::RewardKind::ds, reward::RewardKind::stl}) {
+    env::EnvConfig config;
+    config.observation = env::ObservationKind::plain;
+    config.reward = kind;
+    env::Env episode(integrator(12), config);
+    ConstantPolicy toward(-1.0);
+    Shield shield(episode, toward, ShieldConfig{});
+    Rng rng(4);
+    for (int run = 0; run < 2; ++run) {  // the first run sizes every buffer
+      episode.reset(make_vector({8}));
+      ASSERT_EQ(shield.reset(episode, rng), PlanSource::search);
+      dsrl::testing::AllocationGuard guard;
+      while (!episode.episode_done()) {
+        const StepDecision& d = shield.step(episode, rng);
+        EXPECT_EQ(d.check, Check::controller);
+        episode.step(d.action);
+      }
+      if (run == 1) EXPECT_EQ(guard.stats().count, 0u) << reward::to_string(kind);
+    }
+    EXPECT_TRUE(episode.summary().deadline_safe);
+  }
 }
 
 TEST(Shield, KeepsTheDeadlineAgainstAControllerThatRunsAway) {

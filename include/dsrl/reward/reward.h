@@ -19,6 +19,7 @@
 #include <string_view>
 #include <vector>
 
+#include "dsrl/core/error.h"
 #include "dsrl/core/sets.h"
 #include "dsrl/task/task.h"
 
@@ -95,6 +96,26 @@ class Reward {
   /// The floor r_lo of the termination rule, if this reward applies it (file comment).
   virtual std::optional<double> step_floor() const { return std::nullopt; }
   virtual std::unique_ptr<Reward> clone() const = 0;
+  /// Takes other's episode state, as a copy would have it, without allocating once this reward
+  /// has held an episode as long (the deadline-safe shield copies episodes every step).
+  /// @throws InvalidArgument if other is another class of reward.
+  virtual void assign(const Reward& other) = 0;
+};
+
+/// clone() and assign() of a reward class Self that copies as a whole (its copy constructor and
+/// copy assignment).
+template <class Self>
+class CopyableReward : public Reward {
+ public:
+  std::unique_ptr<Reward> clone() const override {
+    return std::make_unique<Self>(static_cast<const Self&>(*this));
+  }
+  void assign(const Reward& other) override {
+    const Self* same = dynamic_cast<const Self*>(&other);
+    require(same != nullptr, "Reward::assign: a {} reward cannot take the episode of a {} reward",
+            to_string(kind()), to_string(other.kind()));
+    static_cast<Self&>(*this) = *same;
+  }
 };
 
 /// The reward of `kind` for `task` at `deadline`.

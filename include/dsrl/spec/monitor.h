@@ -87,6 +87,7 @@ class OnlineMonitor {
   static constexpr std::int64_t kMaxMonitorCells = std::int64_t{1} << 27;
 
   OnlineMonitor(const OnlineMonitor& other);
+  /// Copies into this monitor's buffers: between monitors of the same formula it does not allocate.
   OnlineMonitor& operator=(const OnlineMonitor& other);
   OnlineMonitor(OnlineMonitor&&) noexcept;
   OnlineMonitor& operator=(OnlineMonitor&&) noexcept;
