@@ -18,6 +18,8 @@ namespace {
 constexpr std::uint64_t kMaxDemonstrations = std::uint64_t{1} << 24;
 constexpr std::uint64_t kMaxInputs = std::uint64_t{1} << 28;
 constexpr std::uint32_t kGuideStateFormat = 2;  ///< the layout save_guide writes
+/// A demonstration is tight when it has less than deadline / kTightDivisor steps to spare.
+constexpr int kTightDivisor = 5;
 
 }  // namespace
 
@@ -44,7 +46,7 @@ double guided_target_entropy(int action_dim, std::span<const int> first_reach_st
   for (int reach : first_reach_steps) {
     require(reach >= 1 && reach <= deadline,
             "guided_target_entropy: reach step {} is outside [1, {}]", reach, deadline);
-    if (5 * (deadline - reach) < deadline) ++tight;
+    if (kTightDivisor * (deadline - reach) < deadline) ++tight;
   }
   return -static_cast<double>(action_dim) -
          static_cast<double>(tight) / static_cast<double>(first_reach_steps.size());

@@ -20,6 +20,12 @@ namespace {
 
 constexpr std::string_view kSacDefaults[] = {"target-entropy"};
 
+// A run guided by witnesses leaves the target entropy to its learner (agent::guided_target_entropy).
+std::span<const std::string_view> sac_defaults(const RunConfig& config) {
+  if (config.guide == "witnesses") return {};
+  return kSacDefaults;
+}
+
 void validate_sac(const RunConfig& config) { sac_settings(config).validate(); }
 
 void resolve_sac(RunConfig& config, const task::Task& task) {
@@ -44,6 +50,8 @@ AgentReport report_sac(const RunConfig&, const env::Env& env, const std::vector<
 // ---- DGPQ: discrete actions, a budget in episodes ------------------------------------------------
 
 constexpr std::string_view kDgpqDefaults[] = {"episodes"};
+
+std::span<const std::string_view> dgpq_defaults(const RunConfig&) { return kDgpqDefaults; }
 
 void validate_dgpq(const RunConfig&) {}
 
@@ -78,7 +86,7 @@ const AgentDescriptor kAgents[] = {
      .fields = FieldScope::sac,
      .guided = true,
      .default_eval_every = 5000,
-     .task_defaults = kSacDefaults,
+     .task_defaults = sac_defaults,
      .validate = validate_sac,
      .resolve = resolve_sac,
      .make = make_sac,
@@ -89,7 +97,7 @@ const AgentDescriptor kAgents[] = {
      .fields = FieldScope::dgpq,
      .guided = false,
      .default_eval_every = 2,
-     .task_defaults = kDgpqDefaults,
+     .task_defaults = dgpq_defaults,
      .validate = validate_dgpq,
      .resolve = resolve_dgpq,
      .make = make_dgpq,

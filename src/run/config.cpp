@@ -282,11 +282,11 @@ RunConfig resolved(const RunConfig& config, const task::Task& task) {
 
 std::string unresolved_field(const RunConfig& config) {
   std::vector<std::string_view> names = {"deadline", "gamma", "eval-every"};
-  if (const AgentDescriptor* agent = find_agent(config.agent))
-    names.insert(names.end(), agent->task_defaults.begin(), agent->task_defaults.end());
+  if (const AgentDescriptor* agent = find_agent(config.agent)) {
+    const std::span<const std::string_view> own = agent->task_defaults(config);
+    names.insert(names.end(), own.begin(), own.end());
+  }
   for (std::string_view name : names) {
-    // A guided run's learner derives its target entropy from its witnesses.
-    if (name == "target-entropy" && config.guide == "witnesses") continue;
     bool missing = false;
     visit_fields(config, [&](const FieldInfo& f, const auto& value) {
       if (f.name == name) missing = !has_value(value);

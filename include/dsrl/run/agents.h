@@ -32,8 +32,8 @@ struct AgentDescriptor {
   FieldScope fields = FieldScope::common;  ///< the scope of the config fields that are its own
   bool guided = false;                     ///< takes guide = witnesses (FieldScope::guided)
   std::int64_t default_eval_every = 1;     ///< eval-every when none is given, in unit
-  /// The optional fields of its own that resolve() fills (TOML names).
-  std::span<const std::string_view> task_defaults;
+  /// The optional fields of its own that resolve() fills for `config` (TOML names).
+  std::span<const std::string_view> (*task_defaults)(const RunConfig& config) = nullptr;
   /// The checks of its own settings that need nothing but the config. @throws InvalidArgument
   void (*validate)(const RunConfig& config) = nullptr;
   /// Fills task_defaults from the task and the other fields (common ones already resolved).
